@@ -1,0 +1,43 @@
+"""swarmnav: decentralized navigation of heterogeneous robot swarms in 3D.
+
+A single leader steers followers that each have their own sensing radius, maximum speed and
+maximum acceleration; every follower uses only what it senses, and the swarm provably stays
+leader semi-connected within every robot's limits.
+"""
+
+__version__ = "0.1.0"
+
+from .controller import FollowerController
+from .engine import simulate
+from .errors import ParameterError, PlacementError, ScenarioError, SwarmnavError
+from .law import control_law
+from .leader import LeaderPath, from_segments, from_waypoints
+from .model import Follower, Gains, leader_speed_bound
+from .placement import assumption1_problems, check_placement, generate_placement
+from .result import SimulationResult
+from .scenario import Scenario, builtin_names, load_scenario, parse_scenario
+
+__all__ = [
+    "Follower",
+    "FollowerController",
+    "Gains",
+    "LeaderPath",
+    "ParameterError",
+    "PlacementError",
+    "Scenario",
+    "ScenarioError",
+    "SimulationResult",
+    "SwarmnavError",
+    "__version__",
+    "assumption1_problems",
+    "builtin_names",
+    "check_placement",
+    "control_law",
+    "from_segments",
+    "from_waypoints",
+    "generate_placement",
+    "leader_speed_bound",
+    "load_scenario",
+    "parse_scenario",
+    "simulate",
+]

@@ -1,0 +1,317 @@
+"""Numba-compiled kernels: the control law on scalars, target selection and the time loop.
+
+These are plain functions on arrays, with no I/O; :mod:`swarmnav.engine` drives them. The same
+law and selection rule exist in NumPy in :mod:`swarmnav.law` and :mod:`swarmnav.targets`, which
+are the reference the tests hold these kernels to.
+
+Agents are rows of ``(n + 1, 3)`` arrays: row 0 is the leader, row ``i`` follower ``i``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .model import A, A_IN, A_OUT, INNER, MIN, OUTER, RHO, SIGMA, K, L
+
+NO_TARGET = -1
+TIE_TOLERANCE = 1e-12
+"""Crossings closer than this (as a fraction of a step) are simultaneous."""
+VIOLATION_TOLERANCE = 1e-9
+"""Relative slack before a bound counts as broken: floating-point rounding is not a violation."""
+
+DISTANCE, SPEED, ACCEL, CONNECTIVITY = range(4)
+
+
+@njit(cache=True)
+def tie_key(seed, follower, candidate):
+    """Seeded pseudo-random key (SplitMix64) ranking simultaneous candidates of ``follower``."""
+    x = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15)
+    x ^= np.uint64(follower) * np.uint64(0xBF58476D1CE4E5B9)
+    x ^= np.uint64(candidate) * np.uint64(0x94D049BB133111EB)
+    x += np.uint64(0x9E3779B97F4A7C15)
+    x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+@njit(cache=True)
+def law(outer, inner, a, a_inner, l, k, sigma, dx, dy, dz, u_prime):  # noqa: E741
+    """The control law for one follower; see :func:`swarmnav.law.law_arrays` for the symbols.
+
+    Returns ``(vx, vy, vz, new_u_prime, r, cos_theta)``; "up" is ``(0, 0, 1)``.
+    """
+    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if r > 0.0:
+        ex, ey, ez = dx / r, dy / r, dz / r
+    else:
+        ex, ey, ez = 0.0, 0.0, 0.0
+    if r <= inner:
+        u_r = a_inner * (r - inner)
+    elif r >= outer:
+        u_r = a * (r - outer)
+    else:
+        u_r = 0.0
+    u_prime = max(u_prime, abs(u_r))
+    if r <= inner:
+        c = 0.0
+    elif r < 0.5 * (inner + outer):
+        c = 2.0 * l * sigma * u_prime * (r - inner) / (outer - inner)
+    elif r < outer:
+        c = 2.0 * l * sigma * u_prime * (outer - r) / (outer - inner)
+    elif r < outer + u_prime / (2.0 * a):
+        c = sigma * u_r
+    else:
+        c = sigma * (u_prime - u_r)
+    c_theta = k * c
+    c_phi = math.sqrt(1.0 - k * k) * c
+    # sin(theta) e_theta = cos(theta) e_r - e_z ; sin(theta) e_phi = e_z x e_r = (-ey, ex, 0)
+    vx = u_r * ex + c_theta * (ez * ex) - c_phi * ey
+    vy = u_r * ey + c_theta * (ez * ey) + c_phi * ex
+    vz = u_r * ez + c_theta * (ez * ez - 1.0)
+    return vx, vy, vz, u_prime, r, ez
+
+
+@njit(cache=True)
+def crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, radius):
+    """First instant, as a fraction of the step in (0, 1], at which the relative position
+    moving linearly from ``d0`` to ``d1`` crosses the sphere of ``radius``; ``inf`` if none.
+
+    Inside means ``|d| < radius``. A chord that enters and leaves within the step counts, at
+    its entry.
+    """
+    ddx, ddy, ddz = d1x - d0x, d1y - d0y, d1z - d0z
+    qa = ddx * ddx + ddy * ddy + ddz * ddz
+    qb = 2.0 * (d0x * ddx + d0y * ddy + d0z * ddz)
+    r2 = radius * radius
+    qc = d0x * d0x + d0y * d0y + d0z * d0z - r2
+    end = d1x * d1x + d1y * d1y + d1z * d1z - r2
+    if qa == 0.0:
+        return math.inf
+    disc = qb * qb - 4.0 * qa * qc
+    if qc < 0.0:
+        if end < 0.0:
+            return math.inf
+        sq = math.sqrt(max(disc, 0.0))
+        if qb >= 0.0:
+            tau = 2.0 * qc / (-qb - sq)
+        else:
+            tau = (sq - qb) / (2.0 * qa)
+    else:
+        if end >= 0.0 and (qb >= 0.0 or -qb >= 2.0 * qa or disc <= 0.0):
+            return math.inf
+        sq = math.sqrt(max(disc, 0.0))
+        tau = 2.0 * qc / (sq - qb)
+    return min(max(tau, 0.0), 1.0)
+
+
+@njit(cache=True)
+def select_target(table, prev_pos, pos, i, seed):
+    """Target of resting follower ``i`` this step, or ``NO_TARGET``; also the crossing fraction.
+
+    Candidates are the agents sensed (within ``rho_i``) at both ends of the step that cross
+    ``rho'_i`` or ``rho''_i``; the earliest wins, simultaneous ones by :func:`tie_key`.
+    """
+    rho2 = table[i, RHO] * table[i, RHO]
+    best = NO_TARGET
+    best_tau = math.inf
+    best_key = np.uint64(0)
+    for j in range(pos.shape[0]):
+        if j == i:
+            continue
+        d0x = prev_pos[j, 0] - prev_pos[i, 0]
+        d0y = prev_pos[j, 1] - prev_pos[i, 1]
+        d0z = prev_pos[j, 2] - prev_pos[i, 2]
+        d1x = pos[j, 0] - pos[i, 0]
+        d1y = pos[j, 1] - pos[i, 1]
+        d1z = pos[j, 2] - pos[i, 2]
+        if d0x * d0x + d0y * d0y + d0z * d0z > rho2 or d1x * d1x + d1y * d1y + d1z * d1z > rho2:
+            continue
+        tau = min(
+            crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, OUTER]),
+            crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, INNER]),
+        )
+        if tau == math.inf or tau > best_tau + TIE_TOLERANCE:
+            continue
+        key = tie_key(seed, i, j)
+        if tau < best_tau - TIE_TOLERANCE or key < best_key:
+            best, best_tau, best_key = j, min(tau, best_tau), key
+    return best, best_tau
+
+
+@njit(cache=True)
+def leader_velocity(until, velocity, t):
+    """Leader velocity at time ``t``: ``velocity[k]`` for the first ``k`` with ``t < until[k]``,
+    zero after the last."""
+    for k in range(until.shape[0]):
+        if t < until[k]:
+            return velocity[k, 0], velocity[k, 1], velocity[k, 2]
+    return 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def leader_semi_connected(table, pos, visited, queue):
+    """Whether every follower is reachable from the leader in the sensing graph (edge j -> i
+    when ``|x_j - x_i| <= rho_i``). ``visited`` and ``queue`` are work arrays of length n+1."""
+    n_agents = pos.shape[0]
+    visited[:] = False
+    visited[0] = True
+    queue[0] = 0
+    head, tail = 0, 1
+    while head < tail:
+        j = queue[head]
+        head += 1
+        for i in range(1, n_agents):
+            if visited[i]:
+                continue
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            dz = pos[j, 2] - pos[i, 2]
+            if dx * dx + dy * dy + dz * dz <= table[i, RHO] * table[i, RHO]:
+                visited[i] = True
+                queue[tail] = i
+                tail += 1
+    return tail == n_agents
+
+
+@njit(cache=True)
+def _note_violation(kind, t, agent, value, first_time, first_agent, first_value):
+    if first_time[kind] == math.inf:
+        first_time[kind] = t
+        first_agent[kind] = agent
+        first_value[kind] = value
+
+
+@njit(cache=True)
+def advance(
+    table,
+    state_pos,
+    state_prev_pos,
+    state_vel,
+    target,
+    t_select,
+    u_prime,
+    until,
+    leader_vel,
+    bound,
+    dt,
+    seed,
+    step_begin,
+    step_end,
+    total_steps,
+    record_every,
+    graph_every,
+    frames,
+    monitors,
+    first_time,
+    first_agent,
+    first_value,
+):
+    """Run steps ``step_begin <= s < step_end`` (``s`` up to ``total_steps`` inclusive).
+
+    At each step ``s`` (time ``s * dt``): resting followers pick targets from the crossings of
+    the last step; every follower with a target evaluates the law; monitors are updated; a
+    frame is recorded every ``record_every`` steps and at the last; then, unless
+    ``s == total_steps``, positions advance by explicit Euler.
+
+    ``frames`` is a tuple ``(time, pos, vel, r, theta, accel_peak)`` of buffers whose first
+    axis is the frame (``accel_peak`` is the largest ``|du/dt|/A`` since the last frame);
+    ``monitors`` is ``(max_r_ratio, min_r, max_speed_ratio, max_accel_ratio, window_accel)``,
+    arrays over agents. ``first_*`` hold the first violation of each guarantee (index
+    ``DISTANCE, SPEED, ACCEL, CONNECTIVITY``): time (``inf`` if none), agent, value.
+    Returns the number of frames written to the buffers.
+    """
+    rec_time, rec_pos, rec_vel, rec_r, rec_theta, rec_accel = frames
+    max_r_ratio, min_r, max_speed_ratio, max_accel_ratio, window_accel = monitors
+    n_agents = state_pos.shape[0]
+    u = np.zeros((n_agents, 3))
+    r_now = np.full(n_agents, np.nan)
+    cos_now = np.full(n_agents, np.nan)
+    visited = np.zeros(n_agents, dtype=np.bool_)
+    queue = np.zeros(n_agents, dtype=np.int64)
+    written = 0
+    for s in range(step_begin, step_end):
+        t = s * dt
+        if s >= 1:
+            for i in range(1, n_agents):
+                if target[i] == NO_TARGET:
+                    j, tau = select_target(table, state_prev_pos, state_pos, i, seed)
+                    if j != NO_TARGET:
+                        target[i] = j
+                        t_select[i] = (s - 1) * dt + tau * dt
+        u[0, 0], u[0, 1], u[0, 2] = leader_velocity(until, leader_vel, t)
+        tree_intact = True
+        for i in range(1, n_agents):
+            j = target[i]
+            if j == NO_TARGET:
+                u[i, 0] = u[i, 1] = u[i, 2] = 0.0
+                tree_intact = False
+                continue
+            vx, vy, vz, u_prime[i], r, cos_theta = law(
+                table[i, OUTER],
+                table[i, INNER],
+                table[i, A_OUT],
+                table[i, A_IN],
+                table[i, L],
+                table[i, K],
+                table[i, SIGMA],
+                state_pos[j, 0] - state_pos[i, 0],
+                state_pos[j, 1] - state_pos[i, 1],
+                state_pos[j, 2] - state_pos[i, 2],
+                u_prime[i],
+            )
+            u[i, 0], u[i, 1], u[i, 2] = vx, vy, vz
+            r_now[i], cos_now[i] = r, cos_theta
+            ratio = r / table[i, RHO]
+            max_r_ratio[i] = max(max_r_ratio[i], ratio)
+            min_r[i] = min(min_r[i], r)
+            if ratio > 1.0 + VIOLATION_TOLERANCE:
+                tree_intact = False
+                _note_violation(DISTANCE, t, i, r, first_time, first_agent, first_value)
+            elif r < table[i, MIN] * (1.0 - VIOLATION_TOLERANCE):
+                _note_violation(DISTANCE, t, i, r, first_time, first_agent, first_value)
+            speed_ratio = math.sqrt(vx * vx + vy * vy + vz * vz) / bound
+            max_speed_ratio[i] = max(max_speed_ratio[i], speed_ratio)
+            if speed_ratio > 1.0 + VIOLATION_TOLERANCE:
+                _note_violation(SPEED, t, i, speed_ratio, first_time, first_agent, first_value)
+            if s >= 1:
+                ax = vx - state_vel[i, 0]
+                ay = vy - state_vel[i, 1]
+                az = vz - state_vel[i, 2]
+                accel_ratio = math.sqrt(ax * ax + ay * ay + az * az) / dt / table[i, A]
+                max_accel_ratio[i] = max(max_accel_ratio[i], accel_ratio)
+                window_accel[i] = max(window_accel[i], accel_ratio)
+                if accel_ratio > 1.0 + VIOLATION_TOLERANCE:
+                    _note_violation(
+                        ACCEL, t, i, accel_ratio, first_time, first_agent, first_value
+                    )
+        is_frame = s % record_every == 0 or s == total_steps
+        if (
+            not tree_intact
+            and (s % graph_every == 0 or is_frame)
+            and not leader_semi_connected(table, state_pos, visited, queue)
+        ):
+            _note_violation(CONNECTIVITY, t, -1, 0.0, first_time, first_agent, first_value)
+        if is_frame:
+            rec_time[written] = t
+            for i in range(n_agents):
+                for c in range(3):
+                    rec_pos[written, i, c] = state_pos[i, c]
+                    rec_vel[written, i, c] = u[i, c]
+                has_target = i > 0 and target[i] != NO_TARGET
+                rec_r[written, i] = r_now[i] if has_target else np.nan
+                rec_theta[written, i] = (
+                    math.acos(min(1.0, max(-1.0, cos_now[i]))) if has_target else np.nan
+                )
+                rec_accel[written, i] = window_accel[i]
+                window_accel[i] = 0.0
+            written += 1
+        if s < total_steps:
+            for i in range(n_agents):
+                for c in range(3):
+                    state_prev_pos[i, c] = state_pos[i, c]
+                    state_pos[i, c] += dt * u[i, c]
+                    state_vel[i, c] = u[i, c]
+    return written

@@ -1,0 +1,285 @@
+"""Scenarios: the swarm, its placement, the leader's motion and the simulation settings.
+
+A scenario comes from a TOML file or a built-in (by name). Files are checked against a strict
+schema (unknown keys are errors), then against the method's rules; any failure raises
+:class:`ScenarioError` naming the file, the field and the rule.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .errors import ParameterError, PlacementError, ScenarioError
+from .leader import LeaderPath, from_segments, from_waypoints
+from .model import Follower, leader_speed_bound
+from .placement import assumption1_problems, generate_placement
+
+SPEED_TOLERANCE = 1e-9
+"""Relative slack allowed above the leader bound (so a bound typed in full is accepted)."""
+
+Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+PositiveFloat = Annotated[float, Field(gt=0.0)]
+PositiveInt = Annotated[int, Field(gt=0)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+
+class SimulationTable(_Strict):
+    dt: PositiveFloat
+    duration: PositiveFloat
+    seed: Annotated[int, Field(ge=0)] = 0
+    record_every: PositiveInt = 100
+    graph_every: PositiveInt | None = None
+    allow_unsafe: bool = False
+
+
+class SegmentTable(_Strict):
+    until: PositiveFloat
+    direction: Vector3
+
+
+class LeaderTable(_Strict):
+    position: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    speed: PositiveFloat | None = None
+    segments: list[SegmentTable] | None = None
+    waypoints: list[Vector3] | None = None
+    allow_unsafe: bool = False
+
+    @model_validator(mode="after")
+    def _one_motion(self) -> LeaderTable:
+        if (self.segments is None) == (self.waypoints is None):
+            raise ValueError("give exactly one of 'segments' or 'waypoints'")
+        return self
+
+
+class FollowerTable(_Strict):
+    sensing_radius: float
+    outer_radius: float
+    inner_radius: float
+    min_radius: float
+    max_speed: float
+    max_accel: float
+    k: float
+    sigma: float
+    position: Vector3 | None = None
+
+
+class ScenarioFile(_Strict):
+    simulation: SimulationTable
+    leader: LeaderTable
+    followers: Annotated[list[FollowerTable], Field(min_length=1)]
+    allow_unsafe: bool = False
+    name: str | None = None
+    description: str | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete, validated scenario.
+
+    ``positions`` (m, shape (n + 1, 3)) has the leader in row 0. ``leader_speed`` (m/s) is the
+    leader's fastest segment; ``unsafe`` is true when it exceeds the bound and the scenario
+    allowed it, in which case the guarantees do not apply.
+    """
+
+    followers: tuple[Follower, ...]
+    positions: np.ndarray
+    leader: LeaderPath
+    dt: float
+    duration: float
+    seed: int = 0
+    record_every: int = 100
+    graph_every: int | None = None
+    allow_unsafe: bool = False
+    source: str = "<scenario>"
+    description: str = ""
+    placement_generated: bool = False
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        """Number of followers."""
+        return len(self.followers)
+
+    @property
+    def steps(self) -> int:
+        """Number of Euler steps: ``duration / dt``, rounded up past rounding noise."""
+        return max(1, math.ceil(self.duration / self.dt - 1e-9))
+
+    @property
+    def leader_speed_bound(self) -> float:
+        """``U_leader = min_i V_i`` (m/s)."""
+        return leader_speed_bound(self.followers)
+
+    @property
+    def leader_speed(self) -> float:
+        """The leader's top speed (m/s)."""
+        return self.leader.max_speed
+
+    @property
+    def unsafe(self) -> bool:
+        """Whether the leader goes faster than the bound (the guarantees do not apply)."""
+        return self.leader_speed > self.leader_speed_bound * (1.0 + SPEED_TOLERANCE)
+
+    def with_changes(self, **changes: Any) -> Scenario:
+        """A copy with some fields replaced (not re-validated)."""
+        return replace(self, **changes)
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios."""
+    folder = resources.files("swarmnav") / "scenarios"
+    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(path_or_name: str | Path) -> Scenario:
+    """Load a scenario from a TOML file or a built-in name (see :func:`builtin_names`)."""
+    path = Path(path_or_name)
+    if path.is_file():
+        return parse_scenario(_read(path, str(path)), str(path))
+    name = str(path_or_name)
+    if name in builtin_names():
+        text = (resources.files("swarmnav") / "scenarios" / f"{name}.toml").read_text()
+        return parse_scenario(text, name)
+    if path.suffix or path.parent != Path("."):
+        raise ScenarioError(str(path), "", "no such file")
+    raise ScenarioError(
+        name, "", f"no such file or built-in scenario (built-ins: {', '.join(builtin_names())})"
+    )
+
+
+def parse_scenario(text: str, source: str = "<scenario>") -> Scenario:
+    """Parse and validate a scenario from TOML text; ``source`` names it in errors."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(source, "", f"not valid TOML ({error})") from None
+    return scenario_from_dict(data, source)
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
+    """Validate a scenario given as the dict a TOML file parses to."""
+    try:
+        spec = ScenarioFile.model_validate(data)
+    except ValidationError as error:
+        first = error.errors()[0]
+        raise ScenarioError(source, _location(first["loc"]), _rule(first)) from None
+    followers = _followers(spec.followers, source)
+    leader = _leader(spec.leader, followers, source)
+    allow_unsafe = spec.allow_unsafe or spec.leader.allow_unsafe or spec.simulation.allow_unsafe
+    bound = leader_speed_bound(followers)
+    if leader.max_speed > bound * (1.0 + SPEED_TOLERANCE) and not allow_unsafe:
+        raise ScenarioError(
+            source,
+            "leader.speed",
+            f"{leader.max_speed:.6g} m/s exceeds the leader speed bound U_leader = min V_i = "
+            f"{bound:.6g} m/s (set allow_unsafe = true to run outside the guarantees)",
+        )
+    positions, generated = _positions(spec, followers, source)
+    return Scenario(
+        followers=followers,
+        positions=positions,
+        leader=leader,
+        dt=spec.simulation.dt,
+        duration=spec.simulation.duration,
+        seed=spec.simulation.seed,
+        record_every=spec.simulation.record_every,
+        graph_every=spec.simulation.graph_every,
+        allow_unsafe=allow_unsafe,
+        source=source,
+        description=spec.description or "",
+        placement_generated=generated,
+    )
+
+
+def _read(path: Path, source: str) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise ScenarioError(source, "", f"cannot be read ({error})") from None
+
+
+def _followers(tables: Sequence[FollowerTable], source: str) -> tuple[Follower, ...]:
+    followers = []
+    for number, table in enumerate(tables, start=1):
+        try:
+            followers.append(Follower(**table.model_dump(exclude={"position"})))
+        except ParameterError as error:
+            raise ScenarioError(source, f"follower {number}: {error.field}", error.rule) from None
+    return tuple(followers)
+
+
+def _leader(table: LeaderTable, followers: Sequence[Follower], source: str) -> LeaderPath:
+    speed = table.speed if table.speed is not None else leader_speed_bound(followers)
+    try:
+        if table.segments is not None:
+            pairs = [(s.until, s.direction) for s in table.segments]
+            return from_segments(table.position, speed, pairs)
+        return from_waypoints(table.position, speed, table.waypoints or [])
+    except ParameterError as error:
+        raise ScenarioError(source, f"leader.{error.field}", error.rule) from None
+
+
+def _positions(
+    spec: ScenarioFile, followers: Sequence[Follower], source: str
+) -> tuple[np.ndarray, bool]:
+    given = [t.position is not None for t in spec.followers]
+    if not any(given):
+        try:
+            placement = generate_placement(followers, spec.leader.position, spec.simulation.seed)
+        except PlacementError as error:
+            raise ScenarioError(source, "followers", str(error)) from None
+        return placement, True
+    if not all(given):
+        missing = given.index(False) + 1
+        raise ScenarioError(
+            source,
+            f"follower {missing}: position",
+            "missing while other followers have one (give every follower a position or none)",
+        )
+    positions = np.array([spec.leader.position] + [t.position for t in spec.followers])
+    problems = assumption1_problems(positions, followers)
+    if problems:
+        raise ScenarioError(source, "followers", "Assumption 1 violated: " + "; ".join(problems))
+    return positions, False
+
+
+def _location(loc: tuple[Any, ...]) -> str:
+    parts: list[str] = []
+    k = 0
+    while k < len(loc):
+        item = loc[k]
+        if item == "followers" and k + 1 < len(loc) and isinstance(loc[k + 1], int):
+            parts.append(f"follower {loc[k + 1] + 1}:")
+            k += 2
+            continue
+        if isinstance(item, int):
+            parts[-1] = f"{parts[-1]}[{item + 1}]"
+        else:
+            parts.append(str(item))
+        k += 1
+    text = ".".join(parts).replace(":.", ": ")
+    return text or "(top level)"
+
+
+def _rule(error: dict[str, Any]) -> str:
+    kind = error["type"]
+    if kind == "missing":
+        return "required key is missing"
+    if kind == "extra_forbidden":
+        return "unknown key"
+    message = error["msg"][0].lower() + error["msg"][1:]
+    if "input" in error and kind not in ("model_type", "value_error"):
+        message += f" (got {error['input']!r})"
+    return message.removeprefix("value error, ")
