@@ -123,7 +123,7 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> Si
         begin = end
         if progress is not None:
             progress(min(begin, total), total)
-    return _result(scenario, state, chunks, time.perf_counter() - started)
+    return assemble_result(scenario, state, chunks, time.perf_counter() - started)
 
 
 def _next_chunk(previous: int, done: int, elapsed: float) -> int:
@@ -143,12 +143,10 @@ def _frame_buffers(count: int, n_agents: int) -> tuple[np.ndarray, ...]:
     )
 
 
-def _result(
+def assemble_result(
     scenario: Scenario, state: EngineState, chunks: list[tuple[np.ndarray, ...]], wall: float
 ) -> SimulationResult:
-    times, pos, vel, r, theta, accel = (
-        np.concatenate([c[k] for c in chunks]) for k in range(6)
-    )
+    times, pos, vel, r, theta, accel = (np.concatenate([c[k] for c in chunks]) for k in range(6))
     violations = {
         name: None
         if math.isinf(state.first_time[kind])

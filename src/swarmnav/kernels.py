@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .model import A, A_IN, A_OUT, INNER, MIN, OUTER, RHO, SIGMA, K, L
+from .model import A_IN, A_OUT, INNER, MIN, OUTER, RHO, SIGMA, A, K, L
 
 NO_TARGET = -1
 TIE_TOLERANCE = 1e-12
@@ -284,9 +284,7 @@ def advance(
                 max_accel_ratio[i] = max(max_accel_ratio[i], accel_ratio)
                 window_accel[i] = max(window_accel[i], accel_ratio)
                 if accel_ratio > 1.0 + VIOLATION_TOLERANCE:
-                    _note_violation(
-                        ACCEL, t, i, accel_ratio, first_time, first_agent, first_value
-                    )
+                    _note_violation(ACCEL, t, i, accel_ratio, first_time, first_agent, first_value)
         is_frame = s % record_every == 0 or s == total_steps
         if (
             not tree_intact

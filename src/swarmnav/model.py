@@ -18,9 +18,11 @@ sigma      ``sigma``           spread of the swarm, in [-1, 1]
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
+from functools import cached_property
 
 import numpy as np
 
@@ -86,20 +88,20 @@ class Follower:
         if self.min_radius <= 0:
             raise ParameterError("min_radius", f"must be > 0 (got {self.min_radius:g})")
         order = ("min_radius", "inner_radius", "outer_radius", "sensing_radius")
-        for smaller, larger in zip(order, order[1:], strict=False):
+        for smaller, larger in itertools.pairwise(order):
             lo, hi = getattr(self, smaller), getattr(self, larger)
             if not lo < hi:
-                raise ParameterError(
-                    smaller, f"must be smaller than {larger} ({lo:g} >= {hi:g})"
-                )
+                raise ParameterError(smaller, f"must be smaller than {larger} ({lo:g} >= {hi:g})")
         for name in ("max_speed", "max_accel"):
             if getattr(self, name) <= 0:
                 raise ParameterError(name, f"must be > 0 (got {getattr(self, name):g})")
         for name in ("k", "sigma"):
             if abs(getattr(self, name)) > 1:
-                raise ParameterError(name, f"must satisfy |{name}| <= 1 (got {getattr(self, name):g})")
+                raise ParameterError(
+                    name, f"must satisfy |{name}| <= 1 (got {getattr(self, name):g})"
+                )
 
-    @property
+    @cached_property
     def gains(self) -> Gains:
         """The derived gains ``h, V, a, a', l`` of eq. (9)."""
         h = min(self.sensing_radius - self.outer_radius, self.inner_radius - self.min_radius)

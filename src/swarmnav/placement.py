@@ -55,8 +55,9 @@ def assumption1_problems(positions: np.ndarray, followers: Sequence[Follower]) -
     unreachable = _unreachable_from_leader(positions, followers)
     if unreachable:
         listed = ", ".join(str(i) for i in unreachable)
+        who = "follower" if len(unreachable) == 1 else "followers"
         problems.append(
-            f"followers {listed}: not reachable from the leader in the initial sensing graph"
+            f"{who} {listed}: not reachable from the leader in the initial sensing graph"
         )
     return problems
 

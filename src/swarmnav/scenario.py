@@ -7,6 +7,7 @@ schema (unknown keys are errors), then against the method's rules; any failure r
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from collections.abc import Sequence
@@ -140,18 +141,24 @@ class Scenario:
 def builtin_names() -> list[str]:
     """Names of the built-in scenarios."""
     folder = resources.files("swarmnav") / "scenarios"
-    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+    return sorted(
+        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
+    )
 
 
-def load_scenario(path_or_name: str | Path) -> Scenario:
-    """Load a scenario from a TOML file or a built-in name (see :func:`builtin_names`)."""
+def load_scenario(path_or_name: str | Path, check_placement: bool = True) -> Scenario:
+    """Load a scenario from a TOML file or a built-in name (see :func:`builtin_names`).
+
+    With ``check_placement=False`` a placement that breaks Assumption 1 is accepted (use
+    :func:`swarmnav.assumption1_problems` to list what is wrong); the guarantees need it.
+    """
     path = Path(path_or_name)
     if path.is_file():
-        return parse_scenario(_read(path, str(path)), str(path))
+        return parse_scenario(_read(path, str(path)), str(path), check_placement)
     name = str(path_or_name)
     if name in builtin_names():
         text = (resources.files("swarmnav") / "scenarios" / f"{name}.toml").read_text()
-        return parse_scenario(text, name)
+        return parse_scenario(text, name, check_placement)
     if path.suffix or path.parent != Path("."):
         raise ScenarioError(str(path), "", "no such file")
     raise ScenarioError(
@@ -159,21 +166,24 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
     )
 
 
-def parse_scenario(text: str, source: str = "<scenario>") -> Scenario:
+def parse_scenario(text: str, source: str = "<scenario>", check_placement: bool = True) -> Scenario:
     """Parse and validate a scenario from TOML text; ``source`` names it in errors."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(source, "", f"not valid TOML ({error})") from None
-    return scenario_from_dict(data, source)
+    return scenario_from_dict(data, source, check_placement)
 
 
-def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
+def scenario_from_dict(
+    data: dict[str, Any], source: str = "<scenario>", check_placement: bool = True
+) -> Scenario:
     """Validate a scenario given as the dict a TOML file parses to."""
     try:
         spec = ScenarioFile.model_validate(data)
     except ValidationError as error:
-        first = error.errors()[0]
+        errors = error.errors()
+        first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
         raise ScenarioError(source, _location(first["loc"]), _rule(first)) from None
     followers = _followers(spec.followers, source)
     leader = _leader(spec.leader, followers, source)
@@ -186,7 +196,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scen
             f"{leader.max_speed:.6g} m/s exceeds the leader speed bound U_leader = min V_i = "
             f"{bound:.6g} m/s (set allow_unsafe = true to run outside the guarantees)",
         )
-    positions, generated = _positions(spec, followers, source)
+    positions, generated = _positions(spec, followers, source, check_placement)
     return Scenario(
         followers=followers,
         positions=positions,
@@ -232,7 +242,7 @@ def _leader(table: LeaderTable, followers: Sequence[Follower], source: str) -> L
 
 
 def _positions(
-    spec: ScenarioFile, followers: Sequence[Follower], source: str
+    spec: ScenarioFile, followers: Sequence[Follower], source: str, check: bool
 ) -> tuple[np.ndarray, bool]:
     given = [t.position is not None for t in spec.followers]
     if not any(given):
@@ -249,7 +259,7 @@ def _positions(
             "missing while other followers have one (give every follower a position or none)",
         )
     positions = np.array([spec.leader.position] + [t.position for t in spec.followers])
-    problems = assumption1_problems(positions, followers)
+    problems = assumption1_problems(positions, followers) if check else []
     if problems:
         raise ScenarioError(source, "followers", "Assumption 1 violated: " + "; ".join(problems))
     return positions, False
@@ -273,12 +283,33 @@ def _location(loc: tuple[Any, ...]) -> str:
     return text or "(top level)"
 
 
+def _suggestion(loc: tuple[Any, ...]) -> str:
+    """`` (did you mean 'x'?)`` for a misspelt key, from the keys allowed where it stands."""
+    model: type[BaseModel] = ScenarioFile
+    for item in loc[:-1]:
+        if isinstance(item, int):
+            continue
+        annotation = model.model_fields[str(item)].annotation
+        nested = [a for a in getattr(annotation, "__args__", (annotation,)) if isinstance(a, type)]
+        nested = [a for a in nested if issubclass(a, BaseModel)] or [
+            a
+            for arg in getattr(annotation, "__args__", ())
+            for a in getattr(arg, "__args__", (arg,))
+            if isinstance(a, type) and issubclass(a, BaseModel)
+        ]
+        if not nested:
+            return ""
+        model = nested[0]
+    close = difflib.get_close_matches(str(loc[-1]), list(model.model_fields), n=1)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
 def _rule(error: dict[str, Any]) -> str:
     kind = error["type"]
     if kind == "missing":
         return "required key is missing"
     if kind == "extra_forbidden":
-        return "unknown key"
+        return "unknown key" + _suggestion(error["loc"])
     message = error["msg"][0].lower() + error["msg"][1:]
     if "input" in error and kind not in ("model_type", "value_error"):
         message += f" (got {error['input']!r})"

@@ -1,0 +1,222 @@
+"""The ``swarmnav`` command line: a thin layer over the library.
+
+Exit status: 0 done and every guarantee held; 1 done but a guarantee broke; 2 bad input.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from .errors import SwarmnavError
+from .placement import assumption1_problems
+from .scenario import Scenario, builtin_names, load_scenario
+
+app = typer.Typer(
+    name="swarmnav",
+    help=(
+        "Decentralized navigation of heterogeneous robot swarms in 3D. SCENARIO is a TOML "
+        "file or the name of a built-in scenario (see `swarmnav scenarios`). Exit status: 0 "
+        "every guarantee held, 1 a guarantee broke, 2 bad input."
+    ),
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+EXIT_OK, EXIT_BROKEN, EXIT_BAD_INPUT = 0, 1, 2
+ScenarioArgument = Annotated[
+    str, typer.Argument(help="Scenario TOML file or built-in name.", show_default=False)
+]
+
+
+class BadInput(Exception):
+    """Raised inside commands for input the user must fix (one line, exit 2)."""
+
+
+def main() -> None:
+    """Entry point of the ``swarmnav`` script."""
+    try:
+        app()
+    except (SwarmnavError, BadInput) as error:
+        _fail(str(error))
+    except OSError as error:
+        _fail(f"{error.filename or ''}: {error.strerror or error}")
+    except KeyboardInterrupt:
+        print("swarmnav: interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
+
+
+def _fail(message: str) -> None:
+    print(f"swarmnav: error: {message}", file=sys.stderr)
+    raise SystemExit(EXIT_BAD_INPUT)
+
+
+@app.command()
+def run(
+    scenario: ScenarioArgument,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (created).")],
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+) -> None:
+    """Simulate SCENARIO; write report.json, trajectory.npz and the Fig. 5 figures to OUT.
+
+    Exit status 0 when every guarantee held, 1 when one broke (report.json says which,
+    where and when), 2 on bad input (nothing is written).
+    """
+    from .engine import simulate
+    from .runio import save_run
+
+    sc = load_scenario(scenario)
+    if out.exists() and not out.is_dir():
+        raise BadInput(f"{out}: --out must be a folder (a file is in the way)")
+    with _Progress(enabled=not quiet and sys.stderr.isatty()) as update:
+        result = simulate(sc, progress=update)
+    save_run(result, out)
+    if not quiet:
+        _print_summary(result, out)
+    raise typer.Exit(EXIT_OK if result.held else EXIT_BROKEN)
+
+
+@app.command()
+def check(
+    scenario: ScenarioArgument,
+    as_json: Annotated[bool, typer.Option("--json", help="One JSON object on stdout.")] = False,
+) -> None:
+    """Validate SCENARIO only: the leader bound, each follower's gains and Assumption 1.
+
+    Exit status 0 when valid, 2 when not (Assumption 1 problems are listed as well).
+    """
+    sc = load_scenario(scenario, check_placement=False)
+    problems = assumption1_problems(sc.positions, sc.followers)
+    summary = _check_summary(sc, problems)
+    if as_json:
+        print(json.dumps(summary, indent=2))
+    else:
+        _print_check(sc, summary)
+    if problems:
+        _fail(f"{sc.source}: followers: Assumption 1 violated: " + "; ".join(problems))
+
+
+@app.command()
+def scenarios() -> None:
+    """List the built-in scenarios (usable wherever a scenario file is accepted)."""
+    for name in builtin_names():
+        sc = load_scenario(name)
+        print(f"{name:12s} {sc.n:6d} followers  {sc.duration:g} s  {sc.description}")
+
+
+def _check_summary(sc: Scenario, problems: list[str]) -> dict[str, Any]:
+    return {
+        "scenario": sc.source,
+        "n_followers": sc.n,
+        "leader_speed_bound": sc.leader_speed_bound,
+        "leader_speed": sc.leader_speed,
+        "guarantees_apply": not sc.unsafe,
+        "steps": sc.steps,
+        "placement_generated": sc.placement_generated,
+        "followers": [{"number": i, **vars(f.gains)} for i, f in enumerate(sc.followers, start=1)],
+        "assumption1": {"ok": not problems, "problems": problems},
+    }
+
+
+def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
+    console = Console()
+    console.print(f"[bold]{sc.source}[/]: {sc.n} followers, {sc.steps} steps of {sc.dt:g} s")
+    console.print(
+        f"leader speed bound U_leader = min V_i = {sc.leader_speed_bound:.6g} m/s; "
+        f"leader speed {sc.leader_speed:.6g} m/s"
+        + ("" if not sc.unsafe else " [red](above the bound: guarantees do not apply)[/]")
+    )
+    table = Table("follower", "h [m]", "V [m/s]", "a [1/s]", "a' [1/s]", "l")
+    for entry in summary["followers"]:
+        table.add_row(
+            str(entry["number"]),
+            *(f"{entry[key]:.6g}" for key in ("h", "V", "a", "a_inner", "l")),
+        )
+    console.print(table)
+    problems = summary["assumption1"]["problems"]
+    if not problems:
+        origin = "generated from the seed" if sc.placement_generated else "given"
+        console.print(f"Assumption 1: [green]ok[/] (placement {origin})")
+    else:
+        console.print("Assumption 1: [red]violated[/]")
+        for problem in problems:
+            console.print(f"  - {problem}")
+
+
+def _print_summary(result: Any, out: Path) -> None:
+    report = result.report
+    console = Console()
+    table = Table(
+        "follower",
+        "target",
+        "t_select [s]",
+        "max r/rho",
+        "min r [m]",
+        "max |u|/U_L",
+        "max |du/dt|/A",
+        title=f"{report['scenario']}: {report['steps']} steps",
+    )
+    for f in report["followers"]:
+        table.add_row(
+            str(f["number"]),
+            str(f["target"]),
+            _fmt(f["t_select"]),
+            _fmt(f["max_distance_ratio"]),
+            _fmt(f["min_distance"]),
+            _fmt(f["max_speed_ratio"]),
+            _fmt(f["max_accel_ratio"]),
+        )
+    console.print(table)
+    for name, entry in report["guarantees"].items():
+        status = "[green]held[/]" if entry["held"] else f"[red]broke[/] {entry['first_violation']}"
+        console.print(f"{name:13s} {status}")
+    if not report["guarantees_apply"]:
+        console.print("[yellow]leader faster than the bound: the guarantees do not apply[/]")
+    console.print(f"wrote {out}/report.json, trajectory.npz and figures")
+
+
+def _fmt(value: float | None) -> str:
+    return "-" if value is None else f"{value:.5g}"
+
+
+class _Progress:
+    """Context manager yielding a progress callback; the bar appears after one second."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.started = time.perf_counter()
+        self.bar: Progress | None = None
+        self.task: Any = None
+
+    def __enter__(self):
+        return self.update
+
+    def update(self, done: int, total: int) -> None:
+        if not self.enabled or time.perf_counter() - self.started < 1.0:
+            return
+        if self.bar is None:
+            self.bar = Progress(
+                TextColumn("simulating"),
+                BarColumn(),
+                TextColumn("{task.completed}/{task.total} steps"),
+                TimeElapsedColumn(),
+                TimeRemainingColumn(),
+                console=Console(stderr=True),
+                transient=True,
+            )
+            self.bar.start()
+            self.task = self.bar.add_task("run", total=total)
+        self.bar.update(self.task, completed=done)
+
+    def __exit__(self, *exc: object) -> None:
+        if self.bar is not None:
+            self.bar.stop()

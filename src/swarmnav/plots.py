@@ -1,0 +1,250 @@
+"""The figures of the paper's Fig. 5, drawn from a :class:`~swarmnav.result.SimulationResult`.
+
+Every function draws on ``ax`` (a new figure when None) and returns the matplotlib
+:class:`~matplotlib.figure.Figure`. Only the object-oriented API is used, and figures are
+built as plain :class:`~matplotlib.figure.Figure` objects, so no GUI backend is needed and
+nothing is kept in pyplot's global state.
+
+Symbols: follower ``i`` is agent ``i`` (the leader is agent 0), ``r_i`` the distance (m) to its
+target, ``rho_i`` its ``sensing_radius`` (m), ``u_i`` its velocity (m/s), ``A_i`` its
+``max_accel`` (m/s^2), ``U_leader`` the leader speed bound (m/s, eq. 2) and ``theta_i`` the
+angle (rad in the result, degrees on the plot) from the world "up" ``e_z`` to the direction of
+the target. Every follower keeps one colour across all figures.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.axes import Axes
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from .result import SimulationResult
+
+FORMATS = ("png", "svg", "pdf")
+_FIGSIZE = (7.5, 4.0)
+_LEGEND_MAX = 10  # up to this many followers: tab10 colours and a legend; beyond: a colour bar
+
+
+def _colors(n: int) -> list[tuple[float, float, float, float]]:
+    """One RGBA colour per follower ``1..n`` (index 0 is follower 1)."""
+    if n <= _LEGEND_MAX:
+        cmap = colormaps["tab10"]
+        return [cmap(i) for i in range(n)]
+    cmap, norm = colormaps["viridis"], Normalize(1, n)
+    return [cmap(norm(i)) for i in range(1, n + 1)]
+
+
+def _axes(ax: Axes | None, projection: str | None = None) -> tuple[Figure, Axes]:
+    """``ax`` and its figure, or a new constrained-layout figure with one axes."""
+    if ax is None:
+        fig = Figure(figsize=_FIGSIZE if projection is None else (7.5, 6.0), layout="constrained")
+        ax = fig.add_subplot(projection=projection)
+    return ax.figure, ax
+
+
+def _key(fig: Figure, ax: Axes, n: int) -> None:
+    """A legend outside the axes for ``n <= 10`` followers, else a colour bar 'follower'."""
+    if n <= _LEGEND_MAX:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
+        return
+    mappable = ScalarMappable(Normalize(1, n), colormaps["viridis"])
+    shrink = 0.7 if ax.name == "3d" else 1.0
+    ticks = MaxNLocator(integer=True)
+    fig.colorbar(mappable, ax=ax, label="follower", pad=0.02, shrink=shrink, ticks=ticks)
+    pairs = zip(*ax.get_legend_handles_labels(), strict=True)
+    others = [(h, lab) for h, lab in pairs if not lab.startswith("follower")]
+    if others:  # leader, start, bound: too few to need the outside position
+        ax.legend(*zip(*others, strict=True), loc="upper right", fontsize="small")
+
+
+def _follower_lines(
+    result: SimulationResult, values: np.ndarray, ax: Axes, **style: object
+) -> None:
+    """Plot ``values[:, i]`` against time for every follower ``i``, labelled ``follower i``."""
+    for i, color in enumerate(_colors(result.scenario.n), start=1):
+        ax.plot(result.times, values[:, i], color=color, lw=1.0, label=f"follower {i}", **style)
+    ax.set_xlabel("t [s]")
+    ax.set_xlim(result.times[0], result.times[-1])
+    ax.grid(alpha=0.3)
+
+
+def _ratio_plot(
+    result: SimulationResult,
+    values: np.ndarray,
+    ylabel: str,
+    title: str,
+    ax: Axes | None,
+    **style: object,
+) -> Figure:
+    """A dimensionless indicator per follower against time, with its bound 1 dashed."""
+    fig, ax = _axes(ax)
+    _follower_lines(result, values, ax, **style)
+    ax.axhline(1.0, color="black", ls="--", lw=1.0, label="bound 1")
+    finite = values[:, 1:][np.isfinite(values[:, 1:])]
+    top = max(1.0, float(finite.max())) if finite.size else 1.0
+    ax.set_ylim(-0.02 * top, 1.08 * top)  # a follower at rest (ratio 0) stays visible
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    _key(fig, ax, result.scenario.n)
+    return fig
+
+
+def plot_trajectories(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Fig. 5(a): 3D trajectories (m) of every agent.
+
+    The leader is a thick black line, followers use their colours; every start point is a
+    circle. ``ax``, when given, must be a 3D axes. Axis scales are equal unless one extent is
+    under a quarter of the largest (then that axis is stretched, so flat paths stay readable).
+    """
+    fig, ax = _axes(ax, projection="3d")
+    p = result.positions
+    for i, color in enumerate(_colors(result.scenario.n), start=1):
+        ax.plot(*p[:, i].T, color=color, lw=1.0, label=f"follower {i}")
+    ax.plot(*p[:, 0].T, color="black", lw=2.5, label="leader")
+    ax.scatter(*p[0, 1:].T, c=_colors(result.scenario.n), s=18, depthshade=False)
+    ax.scatter(*p[0, 0], color="black", s=30, depthshade=False)
+    ax.scatter([], [], [], facecolor="none", edgecolor="gray", label="start")
+    _equalish(ax, p.reshape(-1, 3))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title("Trajectories")
+    _key(fig, ax, result.scenario.n)
+    return fig
+
+
+def _equalish(ax: Axes, points: np.ndarray) -> None:
+    """Limits around ``points`` (m) with a box aspect proportional to the data extents."""
+    finite = points[np.all(np.isfinite(points), axis=1)]
+    lo, hi = finite.min(axis=0), finite.max(axis=0)
+    span = np.maximum(hi - lo, 1e-9)
+    span = np.maximum(span, 0.25 * span.max())
+    mid = (lo + hi) / 2
+    half = 0.52 * span
+    ax.set_xlim(mid[0] - half[0], mid[0] + half[0])
+    ax.set_ylim(mid[1] - half[1], mid[1] + half[1])
+    ax.set_zlim(mid[2] - half[2], mid[2] + half[2])
+    ax.set_box_aspect(tuple(span), zoom=0.9)
+
+
+def plot_distance_ratio(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Fig. 5(b): distance indicator ``r_i / rho_i`` (dimensionless) against time (s).
+
+    ``r_i`` (m) is the distance to the target, ``rho_i`` the ``sensing_radius`` (m); a line
+    starts when its follower selects a target. Staying under the dashed bound 1 means the
+    target is always sensed.
+    """
+    return _ratio_plot(
+        result,
+        result.distance_ratio,
+        r"$r_i/\rho_i$  (dimensionless)",
+        r"Distance indicator $r_i/\rho_i$",
+        ax,
+    )
+
+
+def plot_speed_ratio(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Fig. 5(c): speed indicator ``|u_i| / U_leader`` (dimensionless) against time (s).
+
+    ``|u_i|`` (m/s) is the follower's speed, ``U_leader`` (m/s) the leader speed bound
+    ``result.scenario.leader_speed_bound``; the dashed bound is 1.
+    """
+    return _ratio_plot(
+        result,
+        result.speed_ratio,
+        r"$|u_i|/U_\mathrm{leader}$  (dimensionless)",
+        rf"Speed indicator ($U_\mathrm{{leader}}$ = {result.scenario.leader_speed_bound:.4g} m/s)",
+        ax,
+    )
+
+
+def plot_accel_ratio(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Fig. 5(d): acceleration indicator ``|du_i/dt| / A_i`` (dimensionless) against time (s).
+
+    Draws ``result.accel_peak_ratio``: at each frame the largest ratio over every step since the
+    previous frame (``|du_i/dt|`` in m/s^2, ``A_i`` the ``max_accel`` in m/s^2), as steps over
+    that interval, so a peak between frames still shows. The dashed bound is 1.
+    """
+    return _ratio_plot(
+        result,
+        result.accel_peak_ratio,
+        r"$|\dot{u}_i|/A_i$  (dimensionless, peak per frame)",
+        r"Acceleration indicator $|\dot{u}_i|/A_i$",
+        ax,
+        drawstyle="steps-pre",
+    )
+
+
+def plot_theta(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Fig. 5(e): ``theta_i`` in degrees (0..180) against time (s).
+
+    ``theta_i`` is the angle from the world "up" ``e_z`` to the direction of the target
+    (0: target straight above, 180: straight below); undefined (no line) before selection.
+    """
+    fig, ax = _axes(ax)
+    _follower_lines(result, np.degrees(result.theta), ax)
+    ax.set_ylim(0.0, 180.0)
+    ax.set_yticks(np.arange(0.0, 181.0, 30.0))
+    ax.set_ylabel(r"$\theta_i$ [deg]")
+    ax.set_title(r"Angle $\theta_i$ from $e_z$ to the target")
+    _key(fig, ax, result.scenario.n)
+    return fig
+
+
+PlotFunction = Callable[[SimulationResult, Axes | None], Figure]
+
+FIGURES: dict[str, PlotFunction] = {
+    "trajectories": plot_trajectories,
+    "distance_ratio": plot_distance_ratio,
+    "speed_ratio": plot_speed_ratio,
+    "accel_ratio": plot_accel_ratio,
+    "theta": plot_theta,
+}
+"""Figure name -> plotting function, in the paper's order (Fig. 5(a) to 5(e))."""
+
+
+def write_figures(
+    result: SimulationResult, out_dir: str | os.PathLike[str], fmt: str = "png", dpi: int = 150
+) -> list[Path]:
+    """Write every figure of :data:`FIGURES` into ``out_dir`` as ``fig5<letter>_<name>.<fmt>``.
+
+    ``fmt`` is ``png``, ``svg`` or ``pdf``; ``dpi`` applies to raster output. ``out_dir`` is
+    created if missing. Each file is written under a temporary name in ``out_dir`` and then
+    renamed over the final one, so no half-written figure ever exists. Returns the paths in
+    :data:`FIGURES` order.
+    """
+    if fmt not in FORMATS:
+        raise ValueError(f"fmt must be one of {', '.join(FORMATS)}, not {fmt!r}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for letter, (name, plot) in zip("abcde", FIGURES.items(), strict=True):
+        path = out / f"fig5{letter}_{name}.{fmt}"
+        fig = plot(result, None)
+        try:
+            _save_atomically(fig, path, fmt, dpi)
+        finally:
+            fig.clear()
+        paths.append(path)
+    return paths
+
+
+def _save_atomically(fig: Figure, path: Path, fmt: str, dpi: int) -> None:
+    """Save ``fig`` to a temporary file beside ``path``, then ``os.replace`` it onto ``path``."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    try:
+        with open(tmp, "xb") as handle:  # unlike mkstemp, keeps the usual umask permissions
+            fig.savefig(handle, format=fmt, dpi=dpi)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
