@@ -16,6 +16,7 @@ from .model import Follower, Gains, leader_speed_bound
 from .placement import assumption1_problems, check_placement, generate_placement
 from .result import SimulationResult
 from .scenario import Scenario, builtin_names, load_scenario, parse_scenario
+from .swarms import random_followers
 
 __all__ = [
     "Follower",
@@ -39,5 +40,6 @@ __all__ = [
     "leader_speed_bound",
     "load_scenario",
     "parse_scenario",
+    "random_followers",
     "simulate",
 ]

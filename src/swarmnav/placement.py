@@ -74,6 +74,7 @@ def generate_placement(
     leader_position: Sequence[float] = (0.0, 0.0, 0.0),
     seed: int = 0,
     max_attempts: int = 10_000,
+    planar: bool = False,
 ) -> np.ndarray:
     """A random placement satisfying Assumption 1, reproducible from ``seed``.
 
@@ -81,7 +82,8 @@ def generate_placement(
     random already-placed agent (leader included), at a uniformly random direction and a
     distance uniform in the middle 90 % of its own band, avoiding every inner sphere. Each new
     follower senses the agent it was placed by, so the sensing graph is leader semi-connected
-    by construction. Returns shape ``(n + 1, 3)``.
+    by construction. With ``planar`` every follower lies in the leader's horizontal plane.
+    Returns shape ``(n + 1, 3)``.
     """
     rng = np.random.default_rng(seed)
     n = len(followers)
@@ -93,6 +95,8 @@ def generate_placement(
         for _ in range(max_attempts):
             parent = 0 if i == 1 else int(rng.integers(0, i))
             direction = rng.normal(size=3)
+            if planar:
+                direction[2] = 0.0
             direction /= np.linalg.norm(direction)
             radius = rng.uniform(f.inner_radius + margin, f.outer_radius - margin)
             candidate = positions[parent] + radius * direction

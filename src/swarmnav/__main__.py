@@ -1,0 +1,5 @@
+"""``python -m swarmnav``: the command line."""
+
+from .cli import main
+
+main()

@@ -1,0 +1,61 @@
+"""Random heterogeneous swarms, for studies and tests.
+
+Each parameter is drawn independently and uniformly; the radii as fractions of the next larger
+one, so the order ``0 < rho''' < rho'' < rho' < rho`` always holds:
+
+==================  ==========================================  ====================
+parameter           draw                                        default range
+==================  ==========================================  ====================
+``sensing_radius``  uniform                                     ``(6.0, 10.0)`` m
+``outer_radius``    ``sensing_radius`` x uniform                ``(0.6, 0.85)``
+``inner_radius``    ``outer_radius`` x uniform                  ``(0.5, 0.8)``
+``min_radius``      ``inner_radius`` x uniform                  ``(0.3, 0.7)``
+``max_speed``       uniform                                     ``(0.5, 1.0)`` m/s
+``max_accel``       uniform                                     ``(1.0, 3.0)`` m/s^2
+``k``               uniform                                     ``(-1.0, 1.0)``
+``sigma``           uniform                                     ``(-1.0, 1.0)``
+==================  ==========================================  ====================
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ParameterError
+from .model import Follower
+
+DEFAULT_RANGES: dict[str, tuple[float, float]] = {
+    "sensing_radius": (6.0, 10.0),
+    "outer_radius": (0.6, 0.85),
+    "inner_radius": (0.5, 0.8),
+    "min_radius": (0.3, 0.7),
+    "max_speed": (0.5, 1.0),
+    "max_accel": (1.0, 3.0),
+    "k": (-1.0, 1.0),
+    "sigma": (-1.0, 1.0),
+}
+_FRACTION_OF = {
+    "outer_radius": "sensing_radius",
+    "inner_radius": "outer_radius",
+    "min_radius": "inner_radius",
+}
+
+
+def random_followers(n: int, seed: int = 0, **ranges: tuple[float, float]) -> list[Follower]:
+    """``n`` random followers; keyword arguments override :data:`DEFAULT_RANGES` by name
+    (a range ``(lo, hi)``; ``(x, x)`` fixes the value). Fractions for the three inner radii
+    must lie in (0, 1)."""
+    unknown = set(ranges) - set(DEFAULT_RANGES)
+    if unknown:
+        raise ParameterError(sorted(unknown)[0], "is not a follower parameter")
+    spans = {**DEFAULT_RANGES, **ranges}
+    for name, (lo, hi) in spans.items():
+        if not lo <= hi:
+            raise ParameterError(name, f"range must have low <= high (got {lo:g} > {hi:g})")
+        if name in _FRACTION_OF and not 0.0 < lo <= hi < 1.0:
+            raise ParameterError(name, f"fraction range must lie in (0, 1) (got {lo:g}..{hi:g})")
+    rng = np.random.default_rng(seed)
+    draws = {name: rng.uniform(lo, hi, size=n) for name, (lo, hi) in spans.items()}
+    for name, parent in _FRACTION_OF.items():
+        draws[name] = draws[name] * draws[parent]
+    return [Follower(**{name: float(draws[name][i]) for name in spans}) for i in range(n)]
