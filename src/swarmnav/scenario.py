@@ -152,18 +152,33 @@ def load_scenario(path_or_name: str | Path, check_placement: bool = True) -> Sce
     With ``check_placement=False`` a placement that breaks Assumption 1 is accepted (use
     :func:`swarmnav.assumption1_problems` to list what is wrong); the guarantees need it.
     """
+    text, source = scenario_text(path_or_name)
+    return parse_scenario(text, source, check_placement)
+
+
+def scenario_text(path_or_name: str | Path) -> tuple[str, str]:
+    """The TOML text of a scenario file or built-in, and the name errors should use."""
     path = Path(path_or_name)
     if path.is_file():
-        return parse_scenario(_read(path, str(path)), str(path), check_placement)
+        return _read(path, str(path)), str(path)
     name = str(path_or_name)
     if name in builtin_names():
-        text = (resources.files("swarmnav") / "scenarios" / f"{name}.toml").read_text()
-        return parse_scenario(text, name, check_placement)
+        return (resources.files("swarmnav") / "scenarios" / f"{name}.toml").read_text(), name
     if path.suffix or path.parent != Path("."):
         raise ScenarioError(str(path), "", "no such file")
     raise ScenarioError(
         name, "", f"no such file or built-in scenario (built-ins: {', '.join(builtin_names())})"
     )
+
+
+def scenario_dict(path_or_name: str | Path) -> tuple[dict[str, Any], str]:
+    """A scenario file or built-in parsed to a plain dict (not validated), and its source
+    name; change it and pass it to :func:`scenario_from_dict`."""
+    text, source = scenario_text(path_or_name)
+    try:
+        return tomllib.loads(text), source
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(source, "", f"not valid TOML ({error})") from None
 
 
 def parse_scenario(text: str, source: str = "<scenario>", check_placement: bool = True) -> Scenario:
