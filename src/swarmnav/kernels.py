@@ -108,37 +108,50 @@ def crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, radius):
 
 
 @njit(cache=True)
+def _candidate_fraction(table, prev_pos, pos, i, j, rho2):
+    """Crossing fraction of agent ``j`` through follower ``i``'s spheres; ``inf`` if none or
+    if ``j`` is not sensed (within ``rho_i``) at both ends of the step."""
+    d0x = prev_pos[j, 0] - prev_pos[i, 0]
+    d0y = prev_pos[j, 1] - prev_pos[i, 1]
+    d0z = prev_pos[j, 2] - prev_pos[i, 2]
+    d1x = pos[j, 0] - pos[i, 0]
+    d1y = pos[j, 1] - pos[i, 1]
+    d1z = pos[j, 2] - pos[i, 2]
+    if d0x * d0x + d0y * d0y + d0z * d0z > rho2 or d1x * d1x + d1y * d1y + d1z * d1z > rho2:
+        return math.inf
+    return min(
+        crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, OUTER]),
+        crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, INNER]),
+    )
+
+
+@njit(cache=True)
 def select_target(table, prev_pos, pos, i, seed):
     """Target of resting follower ``i`` this step, or ``NO_TARGET``; also the crossing fraction.
 
     Candidates are the agents sensed (within ``rho_i``) at both ends of the step that cross
-    ``rho'_i`` or ``rho''_i``; the earliest wins, simultaneous ones by :func:`tie_key`.
+    ``rho'_i`` or ``rho''_i``; the earliest wins, and among those within
+    :data:`TIE_TOLERANCE` of the earliest, the smallest :func:`tie_key`.
     """
     rho2 = table[i, RHO] * table[i, RHO]
+    earliest = math.inf
+    for j in range(pos.shape[0]):
+        if j != i:
+            earliest = min(earliest, _candidate_fraction(table, prev_pos, pos, i, j, rho2))
+    if earliest == math.inf:
+        return NO_TARGET, earliest
     best = NO_TARGET
-    best_tau = math.inf
     best_key = np.uint64(0)
     for j in range(pos.shape[0]):
-        if j == i:
-            continue
-        d0x = prev_pos[j, 0] - prev_pos[i, 0]
-        d0y = prev_pos[j, 1] - prev_pos[i, 1]
-        d0z = prev_pos[j, 2] - prev_pos[i, 2]
-        d1x = pos[j, 0] - pos[i, 0]
-        d1y = pos[j, 1] - pos[i, 1]
-        d1z = pos[j, 2] - pos[i, 2]
-        if d0x * d0x + d0y * d0y + d0z * d0z > rho2 or d1x * d1x + d1y * d1y + d1z * d1z > rho2:
-            continue
-        tau = min(
-            crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, OUTER]),
-            crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, INNER]),
-        )
-        if tau == math.inf or tau > best_tau + TIE_TOLERANCE:
+        if (
+            j == i
+            or _candidate_fraction(table, prev_pos, pos, i, j, rho2) > earliest + TIE_TOLERANCE
+        ):
             continue
         key = tie_key(seed, i, j)
-        if tau < best_tau - TIE_TOLERANCE or key < best_key:
-            best, best_tau, best_key = j, min(tau, best_tau), key
-    return best, best_tau
+        if best == NO_TARGET or key < best_key:
+            best, best_key = j, key
+    return best, earliest
 
 
 @njit(cache=True)
