@@ -12,7 +12,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmnav import kernels
-from swarmnav import law as law_module
 from swarmnav.law import control_law, law_terms
 from swarmnav.model import A_IN, A_OUT, INNER, OUTER, SIGMA, Follower, K, L, parameter_table
 
@@ -562,7 +561,6 @@ def test_kernel_agrees_with_numpy_on_random_states() -> None:
             kernel_up.append(up_k)
             n += 1
     assert n > 3000
-    d_arr = np.array(all_d)
     # law_terms (the scalar reference the engine's reference path uses) on the same states
     for m, (d, u_prime, idx) in enumerate(zip(all_d, all_u, rows, strict=True)):
         v_t, up_t, r_t, c_t = law_terms(*kernel_args(table, idx), tuple(d), u_prime)
@@ -571,153 +569,6 @@ def test_kernel_agrees_with_numpy_on_random_states() -> None:
         assert r_t == pytest.approx(np.linalg.norm(d), rel=1e-15, abs=0)
         if r_t > 0:
             assert c_t == pytest.approx(d[2] / r_t, abs=1e-15)
-
-
-@SETTINGS
-@given(
-    f=followers(),
-    e=unit_vectors,
-    q=quaternions,
-    s=st.floats(0.0, 1.5),
-    x=st.floats(0.0, 1.0),
-    scale=st.floats(0.1, 10.0),
-)
-def test_rotation_equivariance(
-    f: Follower, e: np.ndarray, q: np.ndarray, s: float, x: float, scale: float
-) -> None:
-    R = rotation(q)
-    assert np.allclose(R @ R.T, np.eye(3), atol=1e-12) and np.linalg.det(R) > 0
-    g = f.gains
-    u_prime = x * g.V
-    d = s * (f.outer_radius + g.V / g.a) * e
-    v, up = control_law(f, d, u_prime)
-    v_rot, up_rot = control_law(f, R @ d, u_prime, up=scale * (R @ np.array([0.0, 0.0, 1.0])))
-    assert up_rot == pytest.approx(up, rel=1e-9, abs=1e-12)
-    # 1e-9 m/s: boundaries are continuous, so rounding of |R d| costs at most O(1e-15)
-    assert np.allclose(v_rot, R @ v, atol=1e-9, rtol=0)
-
-
-def test_up_default_and_explicit_agree_and_up_matters() -> None:
-    d = 4.2 * ER_60
-    v0, _ = control_law(F, d, UP)
-    v1, _ = control_law(F, d, UP, up=np.array([0.0, 0.0, 2.0]))
-    assert np.array_equal(v0, v1)
-    # a different up changes the tangential part but not the radial one (u_r = a (r - rho'))
-    v2, _ = control_law(F, d, UP, up=np.array([1.0, 0.0, 0.0]))
-    assert np.linalg.norm(v2 - v0) > 1e-3
-    assert v0 @ ER_60 == pytest.approx(0.2 * A_F, abs=1e-14)
-    assert v2 @ ER_60 == pytest.approx(0.2 * A_F, abs=1e-14)
-
-
-@pytest.mark.parametrize(
-    ("kwargs"),
-    [
-        {"displacement": np.array([1.0, 2.0])},
-        {"displacement": np.array([np.nan, 0.0, 1.0])},
-        {"displacement": np.array([np.inf, 0.0, 1.0])},
-        {"u_prime": -0.1},
-        {"u_prime": math.nan},
-        {"up": np.zeros(3)},
-        {"up": np.array([np.nan, 0.0, 1.0])},
-    ],
-)
-def test_bad_input_rejected(kwargs: dict[str, object]) -> None:
-    args = {"displacement": np.array([1.0, 2.0, 3.0]), "u_prime": 0.1, **kwargs}
-    with pytest.raises(ValueError):
-        control_law(F, **args)
-
-
-# --- compiled kernel against the NumPy reference -----------------------------------------------
-
-
-def kernel_args(table: np.ndarray, i: int) -> tuple[float, ...]:
-    row = table[i]
-    return (row[OUTER], row[INNER], row[A_OUT], row[A_IN], row[L], row[K], row[SIGMA])
-
-
-def states(rng: np.random.Generator, f: Follower) -> list[tuple[np.ndarray, float]]:
-    """Displacements and U' covering every case of r, the exact boundaries and the poles."""
-    g = f.gains
-    o, i = f.outer_radius, f.inner_radius
-    out = []
-    u_prime = float(rng.choice([0.0, rng.uniform(0.0, g.V), rng.uniform(0.0, 2 * g.V)]))
-    u_eff = max(u_prime, 1e-3)
-    mid = 0.5 * (i + o)
-    regions = [
-        (0.0, i),
-        (i, mid),
-        (mid, o),
-        (o, o + u_eff / (2 * g.a)),
-        (o + u_eff / (2 * g.a), o + u_eff / g.a),
-        (o + u_eff / g.a, o + 3 * u_eff / g.a),
-    ]
-    for lo, hi in regions:
-        for _ in range(3):
-            e = rng.normal(size=3)
-            e /= np.linalg.norm(e)
-            out.append((rng.uniform(lo, hi) * e, u_prime))
-    axes = [np.array(a, dtype=float) for a in ([1, 0, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1])]
-    for b in boundaries(f, u_prime):
-        for a in axes:
-            out.append((b * a, u_prime))  # |b a| == b exactly
-    for r in (0.5 * i, 0.5 * (i + o), o + 0.5 * u_eff / g.a):
-        for sign in (1.0, -1.0):
-            out.append((np.array([0.0, 0.0, sign * r]), u_prime))
-            off = 10.0 ** rng.uniform(-12, -6)
-            az = rng.uniform(0, 2 * np.pi)
-            out.append((np.array([off * np.cos(az), off * np.sin(az), sign * r]), u_prime))
-    out.append((np.zeros(3), u_prime))
-    return out
-
-
-def test_kernel_agrees_with_numpy_on_random_states() -> None:
-    rng = np.random.default_rng(20240607)
-    followers_ = [random_follower(rng) for _ in range(100)]
-    table = parameter_table(followers_)
-    n = 0
-    all_d, all_u, rows, kernel_v, kernel_up = [], [], [], [], []
-    for idx, f in enumerate(followers_, start=1):
-        for d, u_prime in states(rng, f):
-            v_ref, up_ref = control_law(f, d, u_prime)
-            vx, vy, vz, up_k, r_k, _ = kernels.law(*kernel_args(table, idx), *d, u_prime)
-            assert np.all(np.abs(np.array([vx, vy, vz]) - v_ref) <= 1e-9), (idx, d, u_prime)
-            assert abs(up_k - up_ref) <= 1e-9
-            assert r_k == pytest.approx(np.linalg.norm(d), rel=1e-15, abs=0)
-            all_d.append(d)
-            all_u.append(u_prime)
-            rows.append(idx)
-            kernel_v.append((vx, vy, vz))
-            kernel_up.append(up_k)
-            n += 1
-    assert n > 3000
-    d_arr = np.array(all_d)
-    # law_terms (the scalar reference the engine's reference path uses) on the same states
-    for m, (d, u_prime, idx) in enumerate(zip(all_d, all_u, rows, strict=True)):
-        v_t, up_t, r_t, c_t = law_terms(*kernel_args(table, idx), tuple(d), u_prime)
-        assert np.all(np.abs(np.array(v_t) - np.array(kernel_v[m])) <= 1e-9)
-        assert abs(up_t - kernel_up[m]) <= 1e-9
-        assert r_t == pytest.approx(np.linalg.norm(d), rel=1e-15, abs=0)
-        if r_t > 0:
-            assert c_t == pytest.approx(d[2] / r_t, abs=1e-15)
-    # the vectorised law, where the module provides one, on all states at once
-    law_arrays = getattr(law_module, "law_arrays", None)
-    if law_arrays is None:
-        return
-    t = table[np.array(rows)]
-    v_arr, up_arr, r_arr, _ = law_arrays(
-        t[:, OUTER],
-        t[:, INNER],
-        t[:, A_OUT],
-        t[:, A_IN],
-        t[:, L],
-        t[:, K],
-        t[:, SIGMA],
-        d_arr,
-        np.array(all_u),
-    )
-    assert np.all(np.abs(v_arr - np.array(kernel_v)) <= 1e-9)
-    assert np.all(np.abs(up_arr - np.array(kernel_up)) <= 1e-9)
-    assert np.allclose(r_arr, np.linalg.norm(d_arr, axis=1), rtol=1e-15, atol=0)
 
 
 @SETTINGS
