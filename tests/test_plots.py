@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -72,7 +73,7 @@ def test_write_figures_rejects_unknown_format(result, tmp_path):
 
 def test_failed_save_leaves_no_file(result, tmp_path, monkeypatch):
     def broken_savefig(self, fname, **kwargs):
-        fname.write(b"half a figure")
+        Path(fname).write_bytes(b"half a figure")
         raise OSError("disk full")
 
     monkeypatch.setattr(Figure, "savefig", broken_savefig)

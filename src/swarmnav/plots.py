@@ -15,7 +15,6 @@ the target. Every follower keeps one colour across all figures.
 from __future__ import annotations
 
 import os
-import secrets
 from collections.abc import Callable
 from pathlib import Path
 
@@ -28,6 +27,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from .result import SimulationResult
+from .runio import atomic_path
 
 FORMATS = ("png", "svg", "pdf")
 _FIGSIZE = (7.5, 4.0)
@@ -239,12 +239,6 @@ def write_figures(
 
 
 def _save_atomically(fig: Figure, path: Path, fmt: str, dpi: int) -> None:
-    """Save ``fig`` to a temporary file beside ``path``, then ``os.replace`` it onto ``path``."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    try:
-        with open(tmp, "xb") as handle:  # unlike mkstemp, keeps the usual umask permissions
-            fig.savefig(handle, format=fmt, dpi=dpi)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    """Save ``fig`` under a temporary name beside ``path``, then rename it onto ``path``."""
+    with atomic_path(path) as temporary:
+        fig.savefig(temporary, format=fmt, dpi=dpi)

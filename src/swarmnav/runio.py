@@ -86,7 +86,7 @@ def save_run(result: SimulationResult, out_dir: Path, figures: bool = True) -> l
     out_dir.mkdir(parents=True, exist_ok=True)
     written = [write_trajectory(result, out_dir / "trajectory.npz")]
     if figures:
-        from .plots import write_figures
+        from .plots import write_figures  # matplotlib is only loaded when figures are wanted
 
         written += write_figures(result, out_dir)
     written.append(write_json(result.report, out_dir / "report.json"))
