@@ -9,12 +9,13 @@ __version__ = "0.1.0"
 
 from .controller import FollowerController
 from .engine import simulate
-from .errors import ParameterError, PlacementError, ScenarioError, SwarmnavError
+from .errors import ParameterError, PlacementError, RunError, ScenarioError, SwarmnavError
 from .law import control_law
 from .leader import LeaderPath, from_segments, from_waypoints
 from .model import Follower, Gains, leader_speed_bound
 from .placement import assumption1_problems, check_placement, generate_placement
 from .result import SimulationResult
+from .runio import load_run, save_run
 from .scenario import Scenario, builtin_names, load_scenario, parse_scenario
 from .swarms import random_followers
 
@@ -25,6 +26,7 @@ __all__ = [
     "LeaderPath",
     "ParameterError",
     "PlacementError",
+    "RunError",
     "Scenario",
     "ScenarioError",
     "SimulationResult",
@@ -38,8 +40,10 @@ __all__ = [
     "from_waypoints",
     "generate_placement",
     "leader_speed_bound",
+    "load_run",
     "load_scenario",
     "parse_scenario",
     "random_followers",
+    "save_run",
     "simulate",
 ]

@@ -37,3 +37,12 @@ class PlacementError(SwarmnavError, ValueError):
     def __init__(self, problems: list[str]) -> None:
         self.problems = list(problems)
         super().__init__("; ".join(self.problems))
+
+
+class RunError(SwarmnavError, ValueError):
+    """A saved run cannot be read; ``str()`` names the folder or file and why."""
+
+    def __init__(self, where: str, rule: str) -> None:
+        self.where = where
+        self.rule = rule
+        super().__init__(f"{where}: {rule}")

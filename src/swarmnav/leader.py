@@ -13,15 +13,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .compare import dataclass_equal
 from .errors import ParameterError
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LeaderPath:
     """The leader's start ``position`` (m, shape (3,)) and its segments.
 
     ``until`` (s, shape (K,)) is strictly increasing; ``velocity`` (m/s, shape (K, 3)).
     """
+
+    __eq__ = dataclass_equal
 
     position: np.ndarray
     until: np.ndarray

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__
+from .compare import dataclass_equal
 from .model import PARAMETER_NAMES
 from .scenario import Scenario
 
@@ -25,7 +26,7 @@ class Violation:
     value: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SimulationResult:
     """What a run produced. Agent axes have the leader at index 0, follower ``i`` at ``i``.
 
@@ -39,6 +40,8 @@ class SimulationResult:
     ``max_speed_ratio`` (max ``|u|/U_leader``), ``max_accel_ratio`` (max ``|du/dt|/A``),
     and ``violations``: the first :class:`Violation` of each guarantee, or None.
     """
+
+    __eq__ = dataclass_equal
 
     scenario: Scenario
     times: np.ndarray

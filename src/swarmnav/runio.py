@@ -16,8 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from .model import PARAMETER_NAMES
-from .result import SimulationResult
+from .errors import RunError
+from .leader import LeaderPath
+from .model import PARAMETER_NAMES, Follower
+from .result import SimulationResult, Violation
+from .scenario import Scenario
 
 
 @contextlib.contextmanager
@@ -64,12 +67,87 @@ def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
         "initial_positions": sc.positions,
         "leader_until": sc.leader.until,
         "leader_velocity": sc.leader.velocity,
+        "leader_position": sc.leader.position,
         "leader_speed_bound": np.float64(sc.leader_speed_bound),
         "dt": np.float64(sc.dt),
         "duration": np.float64(sc.duration),
         "seed": np.int64(sc.seed),
         "record_every": np.int64(sc.record_every),
+        "graph_every": np.int64(sc.graph_every or 0),
+        "allow_unsafe": np.bool_(sc.allow_unsafe),
+        "placement_generated": np.bool_(sc.placement_generated),
+        "source": np.array(sc.source),
+        "description": np.array(sc.description),
+        "max_distance_ratio": result.max_distance_ratio,
+        "min_distance": result.min_distance,
+        "max_speed_ratio": result.max_speed_ratio,
+        "max_accel_ratio": result.max_accel_ratio,
+        "violation_names": np.array(list(result.violations)),
+        "violations": np.array([_violation_row(v) for v in result.violations.values()]),
+        "wall_time": np.float64(result.wall_time),
     }
+
+
+def _violation_row(v: Violation | None) -> tuple[float, float, float]:
+    if v is None:
+        return (np.inf, -1.0, 0.0)
+    return (v.time, -1.0 if v.follower is None else float(v.follower), v.value)
+
+
+def load_run(run_dir: str | Path) -> SimulationResult:
+    """The result saved in ``run_dir`` (its ``trajectory.npz``), equal to the one saved."""
+    path = Path(run_dir) / "trajectory.npz"
+    if not path.is_file():
+        raise RunError(str(run_dir), f"no trajectory.npz in this folder ({path})")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return _result_from(dict(data))
+    except (OSError, KeyError, ValueError) as error:
+        raise RunError(str(path), f"not a swarmnav trajectory ({error})") from None
+
+
+def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
+    followers = tuple(
+        Follower(**dict(zip(PARAMETER_NAMES, row.tolist(), strict=True)))
+        for row in data["parameters"]
+    )
+    scenario = Scenario(
+        followers=followers,
+        positions=data["initial_positions"],
+        leader=LeaderPath(data["leader_position"], data["leader_until"], data["leader_velocity"]),
+        dt=float(data["dt"]),
+        duration=float(data["duration"]),
+        seed=int(data["seed"]),
+        record_every=int(data["record_every"]),
+        graph_every=int(data["graph_every"]) or None,
+        allow_unsafe=bool(data["allow_unsafe"]),
+        source=str(data["source"]),
+        description=str(data["description"]),
+        placement_generated=bool(data["placement_generated"]),
+    )
+    violations = {
+        str(name): None
+        if np.isinf(row[0])
+        else Violation(float(row[0]), None if row[1] < 0 else int(row[1]), float(row[2]))
+        for name, row in zip(data["violation_names"], data["violations"], strict=True)
+    }
+    return SimulationResult(
+        scenario=scenario,
+        times=data["times"],
+        positions=data["positions"],
+        velocities=data["velocities"],
+        distances=data["distances"],
+        theta=data["theta"],
+        accel_peak_ratio=data["accel_peak_ratio"],
+        targets=data["targets"],
+        t_select=data["t_select"],
+        max_distance_ratio=data["max_distance_ratio"],
+        min_distance=data["min_distance"],
+        max_speed_ratio=data["max_speed_ratio"],
+        max_accel_ratio=data["max_accel_ratio"],
+        violations=violations,
+        wall_time=float(data["wall_time"]),
+    )
 
 
 def write_trajectory(result: SimulationResult, final: Path) -> Path:

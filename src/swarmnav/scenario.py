@@ -19,6 +19,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .compare import dataclass_equal
 from .errors import ParameterError, PlacementError, ScenarioError
 from .leader import LeaderPath, from_segments, from_waypoints
 from .model import Follower, leader_speed_bound
@@ -85,7 +86,7 @@ class ScenarioFile(_Strict):
     description: str | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Scenario:
     """A complete, validated scenario.
 
@@ -93,6 +94,8 @@ class Scenario:
     leader's fastest segment; ``unsafe`` is true when it exceeds the bound and the scenario
     allowed it, in which case the guarantees do not apply.
     """
+
+    __eq__ = dataclass_equal
 
     followers: tuple[Follower, ...]
     positions: np.ndarray
