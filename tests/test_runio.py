@@ -47,5 +47,5 @@ def test_trajectory_arrays_have_consistent_shapes(result, tmp_path):
 
 
 def test_load_run_of_a_folder_without_a_run_names_it(tmp_path):
-    with pytest.raises(sn.RunError, match="no trajectory.npz"):
+    with pytest.raises(sn.RunError, match=r"no trajectory\.npz"):
         sn.load_run(tmp_path)

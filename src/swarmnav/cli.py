@@ -220,3 +220,7 @@ class _Progress:
     def __exit__(self, *exc: object) -> None:
         if self.bar is not None:
             self.bar.stop()
+
+
+# Commands defined in their own modules register themselves on ``app`` when imported.
+from . import cli_analysis, cli_studies  # noqa: E402, F401

@@ -1,0 +1,1 @@
+"""Commands that look at a saved run (registered on :data:`swarmnav.cli.app`)."""

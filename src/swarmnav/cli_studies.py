@@ -1,0 +1,1 @@
+"""Commands that run and summarise many runs (registered on :data:`swarmnav.cli.app`)."""
