@@ -483,10 +483,6 @@ def test_file_not_utf8(tmp_path: Path) -> None:
     assert "\n" not in str(caught.value)
 
 
-@pytest.mark.xfail(
-    raises=ValueError,
-    reason="bug: scenario._leader/leader.from_waypoints crash (np.vstack) on waypoints = []",
-)
 def test_empty_waypoints_do_not_crash() -> None:
     """``waypoints = []``: either bad input (ScenarioError) or a leader that stays put."""
     data = mutated(("leader", "segments"), _DELETE)

@@ -75,14 +75,23 @@ def run(
     from .runio import save_run
 
     sc = load_scenario(scenario)
-    if out.exists() and not out.is_dir():
-        raise BadInput(f"{out}: --out must be a folder (a file is in the way)")
+    _prepare_out(out)
     with _Progress(enabled=not quiet and sys.stderr.isatty()) as update:
         result = simulate(sc, progress=update)
     save_run(result, out)
     if not quiet:
         _print_summary(result, out)
     raise typer.Exit(EXIT_OK if result.held else EXIT_BROKEN)
+
+
+def _prepare_out(out: Path) -> None:
+    """Create the ``--out`` folder before any work, or explain in one line why it cannot be."""
+    if out.exists() and not out.is_dir():
+        raise BadInput(f"--out {out}: is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise BadInput(f"--out {out}: cannot create the folder ({error.strerror})") from None
 
 
 @app.command()

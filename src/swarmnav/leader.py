@@ -69,7 +69,9 @@ def from_waypoints(
     """Waypoints visited in order at ``speed`` (m/s) from ``position``, then a stop."""
     if speed <= 0.0:
         raise ParameterError("speed", f"must be > 0 to follow waypoints (got {speed:g})")
-    points = np.vstack([np.asarray(position, dtype=float), np.asarray(waypoints, dtype=float)])
+    points = np.vstack(
+        [np.asarray(position, dtype=float), np.asarray(waypoints, dtype=float).reshape(-1, 3)]
+    )
     legs = np.diff(points, axis=0)
     lengths = np.linalg.norm(legs, axis=1)
     keep = lengths > 0.0

@@ -21,7 +21,7 @@ from __future__ import annotations
 import itertools
 import math
 import numbers
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
 from functools import cached_property
 
@@ -59,6 +59,10 @@ class Gains:
     l: float  # noqa: E741 - the paper's symbol
 
 
+def _columns_of(values: Mapping[str, float]) -> dict[str, np.ndarray]:
+    return {name: np.array([values[name]], dtype=float) for name in PARAMETER_NAMES}
+
+
 @dataclass(frozen=True)
 class Follower:
     """One follower's parameters, validated on construction.
@@ -83,50 +87,74 @@ class Follower:
             if not math.isfinite(value):
                 raise ParameterError(f.name, f"must be finite (got {value!r})")
             object.__setattr__(self, f.name, float(value))
-        self._check_rules()
-
-    def _check_rules(self) -> None:
-        if self.min_radius <= 0:
-            raise ParameterError("min_radius", f"must be > 0 (got {self.min_radius:g})")
-        order = ("min_radius", "inner_radius", "outer_radius", "sensing_radius")
-        for smaller, larger in itertools.pairwise(order):
-            lo, hi = getattr(self, smaller), getattr(self, larger)
-            if not lo < hi:
-                raise ParameterError(smaller, f"must be smaller than {larger} ({lo:g} >= {hi:g})")
-        for name in ("max_speed", "max_accel"):
-            if getattr(self, name) <= 0:
-                raise ParameterError(name, f"must be > 0 (got {getattr(self, name):g})")
-        for name in ("k", "sigma"):
-            if abs(getattr(self, name)) > 1:
-                raise ParameterError(
-                    name, f"must satisfy |{name}| <= 1 (got {getattr(self, name):g})"
-                )
+        problem = parameter_problem(_columns_of(self.as_dict()))
+        if problem is not None:
+            raise ParameterError(problem[1], problem[2])
 
     @cached_property
     def gains(self) -> Gains:
         """The derived gains ``h, V, a, a', l`` of eq. (9)."""
-        h = min(self.sensing_radius - self.outer_radius, self.inner_radius - self.min_radius)
-        V = min(self.max_speed, math.sqrt(self.max_accel * h / SQRT5_2_SQRT3))
-        a = V / (self.sensing_radius - self.outer_radius)
-        a_inner = V / (self.inner_radius - self.min_radius)
-        l = min(  # noqa: E741
-            1.0,
-            (self.outer_radius - self.inner_radius)
-            * self.max_accel
-            / (2.0 * SQRT_9_2_SQRT6 * V**2),
-        )
-        return Gains(h=h, V=V, a=a, a_inner=a_inner, l=l)
+        columns = gain_columns(_columns_of(self.as_dict()))
+        return Gains(**{name: float(values[0]) for name, values in columns.items()})
 
     def as_dict(self) -> dict[str, float]:
         """The eight parameters by name."""
         return {name: getattr(self, name) for name in PARAMETER_NAMES}
 
 
+def parameter_problem(columns: Mapping[str, np.ndarray]) -> tuple[int, str, str] | None:
+    """The first rule broken by followers given as columns, or None.
+
+    ``columns`` maps each of :data:`PARAMETER_NAMES` to an array of finite numbers over
+    followers. Returns ``(row, field, rule)`` for the earliest row breaking a rule. The rules:
+    ``0 < min_radius < inner_radius < outer_radius < sensing_radius``, ``max_speed > 0``,
+    ``max_accel > 0``, ``|k| <= 1``, ``|sigma| <= 1``.
+    """
+    checks: list[tuple[str, np.ndarray, Callable[[int], str]]] = []
+    low = columns["min_radius"]
+    checks.append(("min_radius", low <= 0, lambda r: f"must be > 0 (got {low[r]:g})"))
+    order = ("min_radius", "inner_radius", "outer_radius", "sensing_radius")
+    for smaller, larger in itertools.pairwise(order):
+        lo, hi = columns[smaller], columns[larger]
+
+        def rule(r: int, lo=lo, hi=hi, larger=larger) -> str:
+            return f"must be smaller than {larger} ({lo[r]:g} >= {hi[r]:g})"
+
+        checks.append((smaller, ~(lo < hi), rule))
+    for name in ("max_speed", "max_accel"):
+        v = columns[name]
+        checks.append((name, v <= 0, lambda r, v=v: f"must be > 0 (got {v[r]:g})"))
+    for name in ("k", "sigma"):
+        v = columns[name]
+        checks.append(
+            (name, np.abs(v) > 1, lambda r, v=v, n=name: f"must satisfy |{n}| <= 1 (got {v[r]:g})")
+        )
+    broken = np.stack([bad for _, bad, _ in checks])
+    rows = np.flatnonzero(broken.any(axis=0))
+    if len(rows) == 0:
+        return None
+    row = int(rows[0])
+    field, _, describe = checks[int(np.argmax(broken[:, row]))]
+    return row, field, describe(row)
+
+
+def gain_columns(columns: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The gains of eq. (9) for followers given as columns: ``h`` (m), ``V`` (m/s), ``a`` and
+    ``a_inner`` (1/s), ``l``; each an array over followers."""
+    rho, outer = columns["sensing_radius"], columns["outer_radius"]
+    inner, low = columns["inner_radius"], columns["min_radius"]
+    accel = columns["max_accel"]
+    h = np.minimum(rho - outer, inner - low)
+    V = np.minimum(columns["max_speed"], np.sqrt(accel * h / SQRT5_2_SQRT3))
+    l = np.minimum(1.0, (outer - inner) * accel / (2.0 * SQRT_9_2_SQRT6 * V**2))  # noqa: E741
+    return {"h": h, "V": V, "a": V / (rho - outer), "a_inner": V / (inner - low), "l": l}
+
+
 def leader_speed_bound(followers: Sequence[Follower]) -> float:
     """``U_leader = min_i V_i`` (eq. 2), in m/s: the fastest the leader may go."""
     if not followers:
         raise ParameterError("followers", "at least one follower is needed")
-    return min(f.gains.V for f in followers)
+    return float(parameter_table(followers)[1:, V].min())
 
 
 # Column layout of the parameter table used by the array kernels (row 0 is the leader).
@@ -141,9 +169,17 @@ def parameter_table(followers: Sequence[Follower]) -> np.ndarray:
     all zeros. Columns: ``RHO, OUTER, INNER, MIN, U, A, K, SIGMA`` (the parameters), then the
     gains ``A_OUT`` (a), ``A_IN`` (a'), ``L`` (l) and ``V``.
     """
-    table = np.zeros((len(followers) + 1, N_COLUMNS))
-    for i, f in enumerate(followers, start=1):
-        g = f.gains
-        table[i, :8] = [getattr(f, name) for name in PARAMETER_NAMES]
-        table[i, A_OUT], table[i, A_IN], table[i, L], table[i, V] = g.a, g.a_inner, g.l, g.V
+    values = np.array([[getattr(f, name) for name in PARAMETER_NAMES] for f in followers])
+    return table_from_columns(dict(zip(PARAMETER_NAMES, values.reshape(-1, 8).T, strict=True)))
+
+
+def table_from_columns(columns: Mapping[str, np.ndarray]) -> np.ndarray:
+    """:func:`parameter_table` for followers given as validated columns."""
+    n = len(columns["sensing_radius"])
+    table = np.zeros((n + 1, N_COLUMNS))
+    for col, name in enumerate(PARAMETER_NAMES):
+        table[1:, col] = columns[name]
+    gains = gain_columns(columns)
+    table[1:, A_OUT], table[1:, A_IN] = gains["a"], gains["a_inner"]
+    table[1:, L], table[1:, V] = gains["l"], gains["V"]
     return table

@@ -28,7 +28,10 @@ from .placement import assumption1_problems, generate_placement
 SPEED_TOLERANCE = 1e-9
 """Relative slack allowed above the leader bound (so a bound typed in full is accepted)."""
 
-Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+MAX_COORDINATE = 1e9
+"""Largest coordinate accepted (m): beyond it, positions are not physical."""
+Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Vector3 = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 PositiveInt = Annotated[int, Field(gt=0)]
 
@@ -164,6 +167,8 @@ def scenario_text(path_or_name: str | Path) -> tuple[str, str]:
     path = Path(path_or_name)
     if path.is_file():
         return _read(path, str(path)), str(path)
+    if path.is_dir():
+        raise ScenarioError(str(path), "", "is a folder, not a scenario file")
     name = str(path_or_name)
     if name in builtin_names():
         return (resources.files("swarmnav") / "scenarios" / f"{name}.toml").read_text(), name
@@ -295,7 +300,7 @@ def _location(loc: tuple[Any, ...]) -> str:
         if isinstance(item, int):
             parts[-1] = f"{parts[-1]}[{item + 1}]"
         else:
-            parts.append(str(item))
+            parts.append(str(item) if str(item).isprintable() else repr(str(item)))
         k += 1
     text = ".".join(parts).replace(":.", ": ")
     return text or "(top level)"
