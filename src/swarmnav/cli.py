@@ -18,7 +18,7 @@ from rich.table import Table
 
 from .errors import SwarmnavError
 from .placement import assumption1_problems
-from .scenario import Scenario, builtin_names, load_scenario
+from .scenario import Scenario, builtin_names, load_scenario, summarize
 
 app = typer.Typer(
     name="swarmnav",
@@ -111,7 +111,7 @@ def check(
     else:
         _print_check(sc, summary)
     if problems:
-        _fail(f"{sc.source}: followers: Assumption 1 violated: " + "; ".join(problems))
+        _fail(f"{sc.source}: followers: Assumption 1 violated: " + summarize(problems))
 
 
 @app.command()

@@ -7,9 +7,11 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from . import kernels
+from . import loop
+from .kernels import NO_TARGET
 from .model import parameter_table
 from .result import SimulationResult, Violation
 from .scenario import Scenario
@@ -19,11 +21,19 @@ ProgressCallback = Callable[[int, int], None]
 
 CHUNK_SECONDS = 0.1
 """Target wall time of one compiled chunk: short enough for a live progress bar."""
+PARALLEL_THRESHOLD = 2000
+"""Followers from which the per-follower update runs on all threads (below, one thread)."""
+GUARANTEES = ("distance", "speed", "acceleration")
 
 
 @dataclass
 class EngineState:
-    """Mutable state of a run, struct-of-arrays over agents (row 0 is the leader)."""
+    """Mutable state of a run, struct-of-arrays over agents (row 0 is the leader).
+
+    Per-agent first violations ``first_time`` / ``first_value`` have one row per guarantee in
+    :data:`GUARANTEES` (time ``inf`` while unbroken); ``disconnected_at`` is the first time
+    the sensing graph was found not leader semi-connected.
+    """
 
     pos: np.ndarray
     prev_pos: np.ndarray
@@ -31,14 +41,16 @@ class EngineState:
     target: np.ndarray
     t_select: np.ndarray
     u_prime: np.ndarray
+    traveled: np.ndarray
+    gap: np.ndarray
     max_r_ratio: np.ndarray
     min_r: np.ndarray
     max_speed_ratio: np.ndarray
     max_accel_ratio: np.ndarray
     window_accel: np.ndarray
     first_time: np.ndarray
-    first_agent: np.ndarray
     first_value: np.ndarray
+    disconnected_at: float = math.inf
 
     @classmethod
     def initial(cls, positions: np.ndarray) -> EngineState:
@@ -48,17 +60,28 @@ class EngineState:
             pos=pos,
             prev_pos=pos.copy(),
             vel=np.zeros_like(pos),
-            target=np.full(n_agents, kernels.NO_TARGET, dtype=np.int64),
+            target=np.full(n_agents, NO_TARGET, dtype=np.int64),
             t_select=np.full(n_agents, np.nan),
             u_prime=np.zeros(n_agents),
+            traveled=np.zeros(n_agents),
+            gap=np.zeros(n_agents),
             max_r_ratio=np.zeros(n_agents),
             min_r=np.full(n_agents, np.inf),
             max_speed_ratio=np.zeros(n_agents),
             max_accel_ratio=np.zeros(n_agents),
             window_accel=np.zeros(n_agents),
-            first_time=np.full(4, np.inf),
-            first_agent=np.full(4, -1, dtype=np.int64),
-            first_value=np.zeros(4),
+            first_time=np.full((len(GUARANTEES), n_agents), np.inf),
+            first_value=np.zeros((len(GUARANTEES), n_agents)),
+        )
+
+    @property
+    def monitors(self) -> tuple[np.ndarray, ...]:
+        return (
+            self.max_r_ratio,
+            self.min_r,
+            self.max_speed_ratio,
+            self.max_accel_ratio,
+            self.window_accel,
         )
 
 
@@ -71,65 +94,105 @@ def frames_between(begin: int, end: int, total_steps: int, record_every: int) ->
     return count
 
 
-def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> SimulationResult:
-    """Simulate ``scenario`` with the compiled engine; see :class:`SimulationResult`."""
+def use_threads(n_followers: int) -> bool:
+    """Whether a swarm this large runs its per-follower update on all of Numba's threads."""
+    return n_followers >= PARALLEL_THRESHOLD and numba.get_num_threads() > 1
+
+
+def simulate(
+    scenario: Scenario,
+    progress: ProgressCallback | None = None,
+    parallel: bool | None = None,
+) -> SimulationResult:
+    """Simulate ``scenario`` with the compiled engine; see :class:`SimulationResult`.
+
+    ``parallel`` forces the threaded (True) or serial (False) update; by default it is used
+    from :data:`PARALLEL_THRESHOLD` followers on. Both give bitwise the same result.
+    """
     started = time.perf_counter()
     table = parameter_table(scenario.followers)
     state = EngineState.initial(scenario.positions)
     total = scenario.steps
-    record_every = scenario.record_every
-    graph_every = scenario.graph_every or record_every
-    bound = scenario.leader_speed_bound
+    threaded = use_threads(scenario.n) if parallel is None else parallel
+    scratch = _scratch(len(table))
     chunks: list[tuple[np.ndarray, ...]] = []
     begin, chunk = 0, 1000
     while begin <= total:
         end = min(total + 1, begin + chunk)
-        frames = _frame_buffers(frames_between(begin, end, total, record_every), len(table))
-        tick = time.perf_counter()
-        written = kernels.advance(
-            table,
-            state.pos,
-            state.prev_pos,
-            state.vel,
-            state.target,
-            state.t_select,
-            state.u_prime,
-            scenario.leader.until,
-            scenario.leader.velocity,
-            bound,
-            scenario.dt,
-            scenario.seed,
-            begin,
-            end,
-            total,
-            record_every,
-            graph_every,
-            frames,
-            (
-                state.max_r_ratio,
-                state.min_r,
-                state.max_speed_ratio,
-                state.max_accel_ratio,
-                state.window_accel,
-            ),
-            state.first_time,
-            state.first_agent,
-            state.first_value,
+        frames = _frame_buffers(
+            frames_between(begin, end, total, scenario.record_every), len(table)
         )
-        assert written == len(frames[0])
+        tick = time.perf_counter()
+        _advance(scenario, table, state, frames, scratch, begin, end, threaded)
         chunks.append(frames)
-        elapsed = time.perf_counter() - tick
-        chunk = _next_chunk(chunk, end - begin, elapsed)
+        chunk = _next_chunk(chunk, end - begin, time.perf_counter() - tick)
         begin = end
         if progress is not None:
             progress(min(begin, total), total)
     return assemble_result(scenario, state, chunks, time.perf_counter() - started)
 
 
+def _advance(
+    scenario: Scenario,
+    table: np.ndarray,
+    state: EngineState,
+    frames: tuple[np.ndarray, ...],
+    scratch: tuple[np.ndarray, ...],
+    begin: int,
+    end: int,
+    threaded: bool,
+) -> None:
+    settings = (
+        float(scenario.leader_speed_bound),
+        float(scenario.dt),
+        int(scenario.seed),
+        int(begin),
+        int(end),
+        int(scenario.steps),
+        int(scenario.record_every),
+        int(scenario.graph_every or scenario.record_every),
+        bool(threaded),
+    )
+    written, disconnected_at = loop.advance(
+        table,
+        (
+            state.pos,
+            state.prev_pos,
+            state.vel,
+            state.target,
+            state.t_select,
+            state.u_prime,
+            state.traveled,
+            state.gap,
+        ),
+        (scenario.leader.until, scenario.leader.velocity),
+        settings,
+        frames,
+        state.monitors,
+        state.first_time,
+        state.first_value,
+        scratch,
+    )
+    assert written == len(frames[0])
+    state.disconnected_at = min(state.disconnected_at, disconnected_at)
+
+
+def _scratch(n_agents: int) -> tuple[np.ndarray, ...]:
+    """Work arrays of target selection: earliest crossing, best candidate and its key, the
+    followers touched this step and their count."""
+    return (
+        np.full(n_agents, np.inf),
+        np.full(n_agents, NO_TARGET, dtype=np.int64),
+        np.zeros(n_agents, dtype=np.uint64),
+        np.zeros(n_agents, dtype=np.int64),
+        np.zeros(1, dtype=np.int64),
+    )
+
+
 def _next_chunk(previous: int, done: int, elapsed: float) -> int:
     if elapsed <= 0.0:
         return previous * 4
-    return int(min(max(done * CHUNK_SECONDS / elapsed, 1000), previous * 8))
+    return int(min(max(done * CHUNK_SECONDS / elapsed, 100), previous * 8))
 
 
 def _frame_buffers(count: int, n_agents: int) -> tuple[np.ndarray, ...]:
@@ -143,20 +206,30 @@ def _frame_buffers(count: int, n_agents: int) -> tuple[np.ndarray, ...]:
     )
 
 
+def first_violations(state: EngineState) -> dict[str, Violation | None]:
+    """The earliest violation of each guarantee over all followers (lowest number on ties)."""
+    violations: dict[str, Violation | None] = {}
+    for kind, name in enumerate(GUARANTEES):
+        times = state.first_time[kind]
+        agent = int(np.argmin(times))
+        violations[name] = (
+            None
+            if math.isinf(times[agent])
+            else Violation(float(times[agent]), agent, float(state.first_value[kind, agent]))
+        )
+    violations["connectivity"] = (
+        None
+        if math.isinf(state.disconnected_at)
+        else Violation(float(state.disconnected_at), None, 0.0)
+    )
+    return violations
+
+
 def assemble_result(
     scenario: Scenario, state: EngineState, chunks: list[tuple[np.ndarray, ...]], wall: float
 ) -> SimulationResult:
+    """A :class:`SimulationResult` from the final state and the recorded chunks."""
     times, pos, vel, r, theta, accel = (np.concatenate([c[k] for c in chunks]) for k in range(6))
-    violations = {
-        name: None
-        if math.isinf(state.first_time[kind])
-        else Violation(
-            time=float(state.first_time[kind]),
-            follower=int(state.first_agent[kind]) if state.first_agent[kind] > 0 else None,
-            value=float(state.first_value[kind]),
-        )
-        for kind, name in enumerate(("distance", "speed", "acceleration", "connectivity"))
-    }
     has_target = state.target >= 0
     return SimulationResult(
         scenario=scenario,
@@ -172,6 +245,6 @@ def assemble_result(
         min_distance=np.where(has_target, state.min_r, np.nan),
         max_speed_ratio=state.max_speed_ratio.copy(),
         max_accel_ratio=state.max_accel_ratio.copy(),
-        violations=violations,
+        violations=first_violations(state),
         wall_time=wall,
     )

@@ -1,8 +1,10 @@
 """Numba-compiled kernels: the control law on scalars, target selection and the time loop.
 
 These are plain functions on arrays, with no I/O; :mod:`swarmnav.engine` drives them. The same
-law and selection rule exist in NumPy in :mod:`swarmnav.law` and :mod:`swarmnav.targets`, which
-are the reference the tests hold these kernels to.
+law and selection rule exist in plain Python in :mod:`swarmnav.law` and :mod:`swarmnav.targets`,
+the reference the tests hold these kernels to. The time loop is in :mod:`swarmnav.loop`;
+:func:`select_target` and :func:`leader_semi_connected` here are the all-pairs versions that
+the loop's grid-based selection and connectivity check are tested against.
 
 Agents are rows of ``(n + 1, 3)`` arrays: row 0 is the leader, row ``i`` follower ``i``.
 """
@@ -14,15 +16,13 @@ import math
 import numpy as np
 from numba import njit
 
-from .model import A_IN, A_OUT, INNER, MIN, OUTER, RHO, SIGMA, A, K, L
+from .model import INNER, OUTER, RHO
 
 NO_TARGET = -1
 TIE_TOLERANCE = 1e-12
 """Crossings closer than this (as a fraction of a step) are simultaneous."""
 VIOLATION_TOLERANCE = 1e-9
 """Relative slack before a bound counts as broken: floating-point rounding is not a violation."""
-
-DISTANCE, SPEED, ACCEL, CONNECTIVITY = range(4)
 
 
 @njit(cache=True)
@@ -187,142 +187,3 @@ def leader_semi_connected(table, pos, visited, queue):
                 queue[tail] = i
                 tail += 1
     return tail == n_agents
-
-
-@njit(cache=True)
-def _note_violation(kind, t, agent, value, first_time, first_agent, first_value):
-    if first_time[kind] == math.inf:
-        first_time[kind] = t
-        first_agent[kind] = agent
-        first_value[kind] = value
-
-
-@njit(cache=True)
-def advance(
-    table,
-    state_pos,
-    state_prev_pos,
-    state_vel,
-    target,
-    t_select,
-    u_prime,
-    until,
-    leader_vel,
-    bound,
-    dt,
-    seed,
-    step_begin,
-    step_end,
-    total_steps,
-    record_every,
-    graph_every,
-    frames,
-    monitors,
-    first_time,
-    first_agent,
-    first_value,
-):
-    """Run steps ``step_begin <= s < step_end`` (``s`` up to ``total_steps`` inclusive).
-
-    At each step ``s`` (time ``s * dt``): resting followers pick targets from the crossings of
-    the last step; every follower with a target evaluates the law; monitors are updated; a
-    frame is recorded every ``record_every`` steps and at the last; then, unless
-    ``s == total_steps``, positions advance by explicit Euler.
-
-    ``frames`` is a tuple ``(time, pos, vel, r, theta, accel_peak)`` of buffers whose first
-    axis is the frame (``accel_peak`` is the largest ``|du/dt|/A`` since the last frame);
-    ``monitors`` is ``(max_r_ratio, min_r, max_speed_ratio, max_accel_ratio, window_accel)``,
-    arrays over agents. ``first_*`` hold the first violation of each guarantee (index
-    ``DISTANCE, SPEED, ACCEL, CONNECTIVITY``): time (``inf`` if none), agent, value.
-    Returns the number of frames written to the buffers.
-    """
-    rec_time, rec_pos, rec_vel, rec_r, rec_theta, rec_accel = frames
-    max_r_ratio, min_r, max_speed_ratio, max_accel_ratio, window_accel = monitors
-    n_agents = state_pos.shape[0]
-    u = np.zeros((n_agents, 3))
-    r_now = np.full(n_agents, np.nan)
-    cos_now = np.full(n_agents, np.nan)
-    visited = np.zeros(n_agents, dtype=np.bool_)
-    queue = np.zeros(n_agents, dtype=np.int64)
-    written = 0
-    for s in range(step_begin, step_end):
-        t = s * dt
-        if s >= 1:
-            for i in range(1, n_agents):
-                if target[i] == NO_TARGET:
-                    j, tau = select_target(table, state_prev_pos, state_pos, i, seed)
-                    if j != NO_TARGET:
-                        target[i] = j
-                        t_select[i] = (s - 1) * dt + tau * dt
-        u[0, 0], u[0, 1], u[0, 2] = leader_velocity(until, leader_vel, t)
-        tree_intact = True
-        for i in range(1, n_agents):
-            j = target[i]
-            if j == NO_TARGET:
-                u[i, 0] = u[i, 1] = u[i, 2] = 0.0
-                tree_intact = False
-                continue
-            vx, vy, vz, u_prime[i], r, cos_theta = law(
-                table[i, OUTER],
-                table[i, INNER],
-                table[i, A_OUT],
-                table[i, A_IN],
-                table[i, L],
-                table[i, K],
-                table[i, SIGMA],
-                state_pos[j, 0] - state_pos[i, 0],
-                state_pos[j, 1] - state_pos[i, 1],
-                state_pos[j, 2] - state_pos[i, 2],
-                u_prime[i],
-            )
-            u[i, 0], u[i, 1], u[i, 2] = vx, vy, vz
-            r_now[i], cos_now[i] = r, cos_theta
-            ratio = r / table[i, RHO]
-            max_r_ratio[i] = max(max_r_ratio[i], ratio)
-            min_r[i] = min(min_r[i], r)
-            if ratio > 1.0 + VIOLATION_TOLERANCE:
-                tree_intact = False
-                _note_violation(DISTANCE, t, i, r, first_time, first_agent, first_value)
-            elif r < table[i, MIN] * (1.0 - VIOLATION_TOLERANCE):
-                _note_violation(DISTANCE, t, i, r, first_time, first_agent, first_value)
-            speed_ratio = math.sqrt(vx * vx + vy * vy + vz * vz) / bound
-            max_speed_ratio[i] = max(max_speed_ratio[i], speed_ratio)
-            if speed_ratio > 1.0 + VIOLATION_TOLERANCE:
-                _note_violation(SPEED, t, i, speed_ratio, first_time, first_agent, first_value)
-            if s >= 1:
-                ax = vx - state_vel[i, 0]
-                ay = vy - state_vel[i, 1]
-                az = vz - state_vel[i, 2]
-                accel_ratio = math.sqrt(ax * ax + ay * ay + az * az) / dt / table[i, A]
-                max_accel_ratio[i] = max(max_accel_ratio[i], accel_ratio)
-                window_accel[i] = max(window_accel[i], accel_ratio)
-                if accel_ratio > 1.0 + VIOLATION_TOLERANCE:
-                    _note_violation(ACCEL, t, i, accel_ratio, first_time, first_agent, first_value)
-        is_frame = s % record_every == 0 or s == total_steps
-        if (
-            not tree_intact
-            and (s % graph_every == 0 or is_frame)
-            and not leader_semi_connected(table, state_pos, visited, queue)
-        ):
-            _note_violation(CONNECTIVITY, t, -1, 0.0, first_time, first_agent, first_value)
-        if is_frame:
-            rec_time[written] = t
-            for i in range(n_agents):
-                for c in range(3):
-                    rec_pos[written, i, c] = state_pos[i, c]
-                    rec_vel[written, i, c] = u[i, c]
-                has_target = i > 0 and target[i] != NO_TARGET
-                rec_r[written, i] = r_now[i] if has_target else np.nan
-                rec_theta[written, i] = (
-                    math.acos(min(1.0, max(-1.0, cos_now[i]))) if has_target else np.nan
-                )
-                rec_accel[written, i] = window_accel[i]
-                window_accel[i] = 0.0
-            written += 1
-        if s < total_steps:
-            for i in range(n_agents):
-                for c in range(3):
-                    state_prev_pos[i, c] = state_pos[i, c]
-                    state_pos[i, c] += dt * u[i, c]
-                    state_vel[i, c] = u[i, c]
-    return written

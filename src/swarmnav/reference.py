@@ -1,6 +1,6 @@
 """The plain NumPy reference engine: a Python loop over time steps, NumPy across followers.
 
-It follows the same step as :func:`swarmnav.kernels.advance` but is written independently on
+It follows the same step as :func:`swarmnav.loop.advance` but is written independently on
 top of :func:`swarmnav.law.law_terms` (the law, one follower at a time) and
 :func:`swarmnav.targets.choose_target`. It is the oracle the compiled engine is tested
 against and the baseline of the benchmarks; it is far too slow for real use.
@@ -13,8 +13,9 @@ import time
 import numpy as np
 
 from .engine import EngineState, assemble_result
-from .kernels import ACCEL, CONNECTIVITY, DISTANCE, SPEED, VIOLATION_TOLERANCE
+from .kernels import VIOLATION_TOLERANCE
 from .law import law_terms
+from .loop import ACCEL, DISTANCE, SPEED
 from .model import A_IN, A_OUT, INNER, MIN, OUTER, RHO, SIGMA, A, K, L, parameter_table
 from .result import SimulationResult
 from .scenario import Scenario
@@ -56,10 +57,11 @@ def simulate_reference(scenario: Scenario, steps: int | None = None) -> Simulati
         is_frame = s % record_every == 0 or s == total
         if (
             not tree_intact
+            and np.isinf(state.disconnected_at)
             and (s % graph_every == 0 or is_frame)
             and not _connected(table, state.pos)
         ):
-            _note(state, CONNECTIVITY, t, -1, 0.0)
+            state.disconnected_at = t
         if is_frame:
             theta = np.arccos(np.clip(cos_theta, -1.0, 1.0))
             frames.append((t, state.pos.copy(), u.copy(), r, theta, state.window_accel.copy()))
@@ -128,16 +130,9 @@ def _note_first(
     broken: np.ndarray,
     values: np.ndarray,
 ) -> None:
-    if np.any(broken):
-        first = int(np.flatnonzero(broken)[0])
-        _note(state, kind, t, int(agents[first]), float(values[first]))
-
-
-def _note(state: EngineState, kind: int, t: float, agent: int, value: float) -> None:
-    if np.isinf(state.first_time[kind]):
-        state.first_time[kind] = t
-        state.first_agent[kind] = agent
-        state.first_value[kind] = value
+    fresh = broken & np.isinf(state.first_time[kind, agents])
+    state.first_time[kind, agents[fresh]] = t
+    state.first_value[kind, agents[fresh]] = values[fresh]
 
 
 def _connected(table: np.ndarray, pos: np.ndarray) -> bool:

@@ -284,8 +284,14 @@ def _positions(
     positions = np.array([spec.leader.position] + [t.position for t in spec.followers])
     problems = assumption1_problems(positions, followers) if check else []
     if problems:
-        raise ScenarioError(source, "followers", "Assumption 1 violated: " + "; ".join(problems))
+        raise ScenarioError(source, "followers", "Assumption 1 violated: " + summarize(problems))
     return positions, False
+
+
+def summarize(problems: Sequence[str], limit: int = 5) -> str:
+    """The first ``limit`` problems joined in one line, and how many more there are."""
+    shown = "; ".join(problems[:limit])
+    return shown + (f"; and {len(problems) - limit} more" if len(problems) > limit else "")
 
 
 def _location(loc: tuple[Any, ...]) -> str:

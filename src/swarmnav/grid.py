@@ -1,0 +1,81 @@
+"""A uniform spatial hash grid for neighbour queries in the compiled kernels.
+
+Agents are hashed by their cell ``floor(x / cell)``; a query visits the 27 cells around a point,
+so it sees every agent within ``cell`` of it (and some farther ones, which callers filter by
+distance). Building is O(m) for m agents; storage is compressed rows (``starts``, ``items``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_P1, _P2, _P3 = 73856093, 19349663, 83492791
+
+
+@njit(cache=True)
+def bucket(ix, iy, iz, mask):
+    """Hash bucket of integer cell ``(ix, iy, iz)``; ``mask + 1`` is the (power of 2) size."""
+    return ((ix * _P1) ^ (iy * _P2) ^ (iz * _P3)) & mask
+
+
+@njit(cache=True)
+def cell_index(x, inv_cell):
+    """Integer cell coordinate of ``x`` (m) for cells of size ``1 / inv_cell``."""
+    return np.int64(math.floor(x * inv_cell))
+
+
+@njit(cache=True)
+def build(pos, members, inv_cell):
+    """Grid of the agents ``members`` (indices into ``pos``, shape (m, 3) in m).
+
+    Returns ``(starts, items, mask)``: the agents of bucket ``b`` are
+    ``items[starts[b]:starts[b + 1]]``.
+    """
+    size = 16
+    while size < 2 * len(members):
+        size *= 2
+    mask = size - 1
+    starts = np.zeros(size + 1, dtype=np.int64)
+    keys = np.empty(len(members), dtype=np.int64)
+    for k in range(len(members)):
+        m = members[k]
+        b = bucket(
+            cell_index(pos[m, 0], inv_cell),
+            cell_index(pos[m, 1], inv_cell),
+            cell_index(pos[m, 2], inv_cell),
+            mask,
+        )
+        keys[k] = b
+        starts[b + 1] += 1
+    for b in range(size):
+        starts[b + 1] += starts[b]
+    fill = starts[:-1].copy()
+    items = np.empty(len(members), dtype=np.int64)
+    for k in range(len(members)):
+        items[fill[keys[k]]] = members[k]
+        fill[keys[k]] += 1
+    return starts, items, mask
+
+
+@njit(cache=True)
+def neighbour_buckets(x, y, z, inv_cell, mask, out):
+    """The distinct buckets of the 27 cells around ``(x, y, z)`` into ``out`` (length 27);
+    returns how many."""
+    cx, cy, cz = cell_index(x, inv_cell), cell_index(y, inv_cell), cell_index(z, inv_cell)
+    count = 0
+    for dx in range(-1, 2):
+        for dy in range(-1, 2):
+            for dz in range(-1, 2):
+                b = bucket(cx + dx, cy + dy, cz + dz, mask)
+                seen = False
+                for k in range(count):
+                    if out[k] == b:
+                        seen = True
+                        break
+                if not seen:
+                    out[count] = b
+                    count += 1
+    return count
