@@ -202,13 +202,17 @@ def _follower_step(
     inv_bound,
     t,
     s,
-    monitors,
+    max_r_ratio,
+    min_r,
+    max_speed_ratio,
+    max_accel_ratio,
+    window_accel,
     first_time,
     first_value,
 ):
     """Law and monitors of every follower at step ``s``; returns how many followers have no
-    target or a broken link (``r > rho``)."""
-    max_r_ratio, min_r, max_speed_ratio, max_accel_ratio, window_accel = monitors
+    target or a broken link (``r > rho``). Monitor arrays come one by one, not in a tuple:
+    inside ``prange``, writes to arrays unpacked from a tuple argument were seen to be lost."""
     loose = 0
     for i in prange(1, pos.shape[0]):
         j = target[i]
@@ -264,8 +268,22 @@ def _follower_step(
     return loose
 
 
-def _record(frames, written, t, pos, u, target, r_now, cos_now, window_accel):
-    rec_time, rec_pos, rec_vel, rec_r, rec_theta, rec_accel = frames
+def _record(
+    rec_time,
+    rec_pos,
+    rec_vel,
+    rec_r,
+    rec_theta,
+    rec_accel,
+    written,
+    t,
+    pos,
+    u,
+    target,
+    r_now,
+    cos_now,
+    window_accel,
+):
     rec_time[written] = t
     for i in prange(pos.shape[0]):
         for c in range(3):
@@ -407,9 +425,9 @@ def advance(
         u[0, 0], u[0, 1], u[0, 2] = leader_velocity(until, leader_vel, t)
         step_args = (table, pos, vel, target, u_prime, u, r_now, cos_now, 1.0 / dt, 1.0 / bound)
         if parallel:
-            loose = follower_step_parallel(*step_args, t, s, monitors, first_time, first_value)
+            loose = follower_step_parallel(*step_args, t, s, *monitors, first_time, first_value)
         else:
-            loose = follower_step_serial(*step_args, t, s, monitors, first_time, first_value)
+            loose = follower_step_serial(*step_args, t, s, *monitors, first_time, first_value)
         is_frame = s % record_every == 0 or s == total_steps
         if (
             loose > 0
@@ -419,10 +437,11 @@ def advance(
         ):
             disconnected_at = t
         if is_frame:
+            record_args = (written, t, pos, u, target, r_now, cos_now, window_accel)
             if parallel:
-                record_parallel(frames, written, t, pos, u, target, r_now, cos_now, window_accel)
+                record_parallel(*frames, *record_args)
             else:
-                record_serial(frames, written, t, pos, u, target, r_now, cos_now, window_accel)
+                record_serial(*frames, *record_args)
             written += 1
         if s < total_steps:
             if parallel:

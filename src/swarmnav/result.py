@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -57,7 +57,7 @@ class SimulationResult:
     max_speed_ratio: np.ndarray
     max_accel_ratio: np.ndarray
     violations: dict[str, Violation | None]
-    wall_time: float = 0.0
+    wall_time: float = field(default=0.0, compare=False)
 
     @property
     def distance_ratio(self) -> np.ndarray:
