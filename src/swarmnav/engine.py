@@ -103,15 +103,23 @@ def simulate(
     scenario: Scenario,
     progress: ProgressCallback | None = None,
     parallel: bool | None = None,
+    targets: np.ndarray | None = None,
 ) -> SimulationResult:
     """Simulate ``scenario`` with the compiled engine; see :class:`SimulationResult`.
 
     ``parallel`` forces the threaded (True) or serial (False) update; by default it is used
     from :data:`PARALLEL_THRESHOLD` followers on. Both give bitwise the same result.
+    ``targets`` (shape (n + 1,), 0 the leader, -1 none) starts followers already following
+    those targets, selected at t = 0 (for instance the tree of
+    :func:`swarmnav.placement.placement_tree`); by default every follower starts at rest.
     """
     started = time.perf_counter()
     table = parameter_table(scenario.followers)
     state = EngineState.initial(scenario.positions)
+    if targets is not None:
+        state.target[:] = targets
+        state.target[0] = NO_TARGET
+        state.t_select[state.target >= 0] = 0.0
     total = scenario.steps
     threaded = use_threads(scenario.n) if parallel is None else parallel
     scratch = _scratch(len(table))

@@ -112,11 +112,24 @@ def generate_placement(
     semi-connected by construction. With ``planar`` every follower lies in the leader's
     horizontal plane. Returns shape ``(n + 1, 3)``.
     """
+    return placement_tree(followers, leader_position, seed, tries, planar)[0]
+
+
+def placement_tree(
+    followers: Sequence[Follower],
+    leader_position: Sequence[float] = (0.0, 0.0, 0.0),
+    seed: int = 0,
+    tries: int = 30,
+    planar: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`generate_placement` and, per agent, the agent it was placed next to (its
+    parent, in its band; -1 for the leader): a target tree the swarm could start from."""
     table = parameter_table(followers)
-    positions, failed = _grow(table, np.asarray(leader_position, dtype=float), seed, tries, planar)
+    leader = np.asarray(leader_position, dtype=float)
+    positions, parents, failed = _grow(table, leader, seed, tries, planar)
     if failed >= 0:
         raise PlacementError([f"follower {failed}: no room left for it next to any agent"])
-    return positions
+    return positions, parents
 
 
 @njit(cache=True)
@@ -134,6 +147,7 @@ def _grow(table, leader, seed, tries, planar):
         size *= 2
     heads = np.full(size, -1, dtype=np.int64)
     after = np.full(n_agents, -1, dtype=np.int64)
+    parents = np.full(n_agents, -1, dtype=np.int64)
     _insert(pos, 0, inv_cell, size - 1, heads, after)
     active = np.zeros(n_agents, dtype=np.int64)
     n_active = 1
@@ -161,11 +175,12 @@ def _grow(table, leader, seed, tries, planar):
                 n_active -= 1
                 active[slot] = active[n_active]
         if not placed:
-            return pos, i
+            return pos, parents, i
+        parents[i] = parent
         _insert(pos, i, inv_cell, size - 1, heads, after)
         active[n_active] = i
         n_active += 1
-    return pos, -1
+    return pos, parents, -1
 
 
 @njit(cache=True)
