@@ -32,6 +32,14 @@ K_F, KP_F, SIG_F = 0.6, 0.8, -0.8  # k, sqrt(1 - k^2), sigma
 RHO1, RHO2 = 4.0, 3.0  # rho', rho''
 
 
+def kernel_law(outer, inner, a, a_inner, l, k, sigma, dx, dy, dz, u_prime):  # noqa: E741
+    """The compiled law called with the paper's gains (it takes two of them premultiplied)."""
+    band_gain = 2.0 * l / (outer - inner)
+    return kernels.law(
+        outer, inner, a, a_inner, band_gain, k, math.sqrt(1.0 - k * k), sigma, dx, dy, dz, u_prime
+    )
+
+
 def test_hand_gains_match_model() -> None:
     g = F.gains
     assert (g.V, g.a, g.a_inner, g.l) == pytest.approx((V_F, A_F, AI_F, L_F), rel=1e-14)
@@ -371,7 +379,7 @@ def test_straight_up_or_down_is_radial(sign: float, u_prime: float) -> None:
         assert np.allclose(v, u_r * e, atol=1e-15, rtol=0), r
         assert v[0] == 0.0 and v[1] == 0.0
         assert up == max(u_prime, abs(u_r))
-        kv = kernels.law(RHO1, RHO2, A_F, AI_F, L_F, K_F, SIG_F, 0.0, 0.0, sign * r, u_prime)
+        kv = kernel_law(RHO1, RHO2, A_F, AI_F, L_F, K_F, SIG_F, 0.0, 0.0, sign * r, u_prime)
         assert np.allclose(kv[:3], u_r * e, atol=1e-15, rtol=0)
 
 
@@ -387,7 +395,7 @@ def test_nearly_straight_up_is_close_to_exact(sign: float, offset: float, azimut
         assert np.all(np.isfinite(v))
         bound = 3.0 * offset * (abs(radial(F, r)) + up) / r + 1e-15
         assert np.linalg.norm(v - exact) <= bound, (r, v, exact)
-        kv = np.array(kernels.law(RHO1, RHO2, A_F, AI_F, L_F, K_F, SIG_F, *d, u_prime)[:3])
+        kv = np.array(kernel_law(RHO1, RHO2, A_F, AI_F, L_F, K_F, SIG_F, *d, u_prime)[:3])
         assert np.linalg.norm(kv - exact) <= bound
 
 
@@ -396,7 +404,7 @@ def test_zero_displacement_gives_zero_velocity() -> None:
         v, up = control_law(F, np.zeros(3), u_prime)
         assert np.all(v == 0.0)
         assert math.isfinite(up) and up >= u_prime
-        kv = kernels.law(RHO1, RHO2, A_F, AI_F, L_F, K_F, SIG_F, 0.0, 0.0, 0.0, u_prime)
+        kv = kernel_law(RHO1, RHO2, A_F, AI_F, L_F, K_F, SIG_F, 0.0, 0.0, 0.0, u_prime)
         assert kv[:3] == (0.0, 0.0, 0.0)
         assert all(math.isfinite(x) for x in kv)
         vt, upt, rt, ct = law_terms(
@@ -550,7 +558,7 @@ def test_kernel_agrees_with_numpy_on_random_states() -> None:
     for idx, f in enumerate(followers_, start=1):
         for d, u_prime in states(rng, f):
             v_ref, up_ref = control_law(f, d, u_prime)
-            vx, vy, vz, up_k, r_k, _ = kernels.law(*kernel_args(table, idx), *d, u_prime)
+            vx, vy, vz, up_k, r_k, _ = kernel_law(*kernel_args(table, idx), *d, u_prime)
             assert np.all(np.abs(np.array([vx, vy, vz]) - v_ref) <= 1e-9), (idx, d, u_prime)
             assert abs(up_k - up_ref) <= 1e-9
             assert r_k == pytest.approx(np.linalg.norm(d), rel=1e-15, abs=0)
@@ -589,7 +597,7 @@ def test_kernel_agrees_with_numpy_property(
     u_prime = x * g.V
     v_ref, up_ref = control_law(f, d, u_prime)
     table = parameter_table([f])
-    vx, vy, vz, up_k, r_k, c_k = kernels.law(*kernel_args(table, 1), *d, u_prime)
+    vx, vy, vz, up_k, r_k, c_k = kernel_law(*kernel_args(table, 1), *d, u_prime)
     assert np.all(np.abs(np.array([vx, vy, vz]) - v_ref) <= 1e-9)
     assert abs(up_k - up_ref) <= 1e-9
     _, up_t, r_t, c_t = law_terms(*kernel_args(table, 1), tuple(d), u_prime)

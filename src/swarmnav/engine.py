@@ -30,7 +30,9 @@ GUARANTEES = ("distance", "speed", "acceleration")
 class EngineState:
     """Mutable state of a run, struct-of-arrays over agents (row 0 is the leader).
 
-    Per-agent first violations ``first_time`` / ``first_value`` have one row per guarantee in
+    ``max_speed2``, ``max_accel2`` and ``window_accel2`` hold the largest squared speed and
+    acceleration ratios (over the run, and since the last frame). Per-agent first violations
+    ``first_time`` / ``first_value`` have one row per guarantee in
     :data:`GUARANTEES` (time ``inf`` while unbroken); ``disconnected_at`` is the first time
     the sensing graph was found not leader semi-connected.
     """
@@ -45,9 +47,9 @@ class EngineState:
     gap: np.ndarray
     max_r_ratio: np.ndarray
     min_r: np.ndarray
-    max_speed_ratio: np.ndarray
-    max_accel_ratio: np.ndarray
-    window_accel: np.ndarray
+    max_speed2: np.ndarray
+    max_accel2: np.ndarray
+    window_accel2: np.ndarray
     first_time: np.ndarray
     first_value: np.ndarray
     disconnected_at: float = math.inf
@@ -67,9 +69,9 @@ class EngineState:
             gap=np.zeros(n_agents),
             max_r_ratio=np.zeros(n_agents),
             min_r=np.full(n_agents, np.inf),
-            max_speed_ratio=np.zeros(n_agents),
-            max_accel_ratio=np.zeros(n_agents),
-            window_accel=np.zeros(n_agents),
+            max_speed2=np.zeros(n_agents),
+            max_accel2=np.zeros(n_agents),
+            window_accel2=np.zeros(n_agents),
             first_time=np.full((len(GUARANTEES), n_agents), np.inf),
             first_value=np.zeros((len(GUARANTEES), n_agents)),
         )
@@ -79,9 +81,9 @@ class EngineState:
         return (
             self.max_r_ratio,
             self.min_r,
-            self.max_speed_ratio,
-            self.max_accel_ratio,
-            self.window_accel,
+            self.max_speed2,
+            self.max_accel2,
+            self.window_accel2,
         )
 
 
@@ -251,8 +253,8 @@ def assemble_result(
         t_select=state.t_select.copy(),
         max_distance_ratio=np.where(has_target, state.max_r_ratio, np.nan),
         min_distance=np.where(has_target, state.min_r, np.nan),
-        max_speed_ratio=state.max_speed_ratio.copy(),
-        max_accel_ratio=state.max_accel_ratio.copy(),
+        max_speed_ratio=np.sqrt(state.max_speed2),
+        max_accel_ratio=np.sqrt(state.max_accel2),
         violations=first_violations(state),
         wall_time=wall,
     )

@@ -37,36 +37,33 @@ def tie_key(seed, follower, candidate):
     return x ^ (x >> np.uint64(31))
 
 
-@njit(cache=True)
-def law(outer, inner, a, a_inner, l, k, sigma, dx, dy, dz, u_prime):  # noqa: E741
-    """The control law for one follower; see :func:`swarmnav.law.law_arrays` for the symbols.
+@njit(cache=True, inline="always")
+def law(outer, inner, a, a_inner, band_gain, k, k_phi, sigma, dx, dy, dz, u_prime):
+    """The control law for one follower; see :func:`swarmnav.law.law_terms` for the symbols.
 
-    Returns ``(vx, vy, vz, new_u_prime, r, cos_theta)``; "up" is ``(0, 0, 1)``.
+    ``band_gain`` is ``2 l / (rho' - rho'')`` and ``k_phi`` is ``sqrt(1 - k^2)`` (columns
+    ``BAND_GAIN`` and ``K_PHI`` of the parameter table). Returns
+    ``(vx, vy, vz, new_u_prime, r, cos_theta)``; "up" is ``(0, 0, 1)``. Cases (b) and (c)
+    are one expression: ``min(r - rho'', rho' - r)`` picks the right one either side of
+    the middle of the band.
     """
     r = math.sqrt(dx * dx + dy * dy + dz * dz)
-    if r > 0.0:
-        ex, ey, ez = dx / r, dy / r, dz / r
-    else:
-        ex, ey, ez = 0.0, 0.0, 0.0
+    inv_r = 1.0 / r if r > 0.0 else 0.0
+    ex, ey, ez = dx * inv_r, dy * inv_r, dz * inv_r
     if r <= inner:
         u_r = a_inner * (r - inner)
+        u_prime = max(u_prime, -u_r)
+        c = 0.0
     elif r >= outer:
         u_r = a * (r - outer)
+        u_prime = max(u_prime, u_r)
+        # r < rho' + U'/(2a) is 2 u_r < U', as u_r = a (r - rho')
+        c = sigma * u_r if 2.0 * u_r < u_prime else sigma * (u_prime - u_r)
     else:
         u_r = 0.0
-    u_prime = max(u_prime, abs(u_r))
-    if r <= inner:
-        c = 0.0
-    elif r < 0.5 * (inner + outer):
-        c = 2.0 * l * sigma * u_prime * (r - inner) / (outer - inner)
-    elif r < outer:
-        c = 2.0 * l * sigma * u_prime * (outer - r) / (outer - inner)
-    elif r < outer + u_prime / (2.0 * a):
-        c = sigma * u_r
-    else:
-        c = sigma * (u_prime - u_r)
+        c = band_gain * sigma * u_prime * min(r - inner, outer - r)
     c_theta = k * c
-    c_phi = math.sqrt(1.0 - k * k) * c
+    c_phi = k_phi * c
     # sin(theta) e_theta = cos(theta) e_r - e_z ; sin(theta) e_phi = e_z x e_r = (-ey, ex, 0)
     vx = u_r * ex + c_theta * (ez * ex) - c_phi * ey
     vy = u_r * ey + c_theta * (ez * ey) + c_phi * ex

@@ -37,9 +37,11 @@ from .kernels import (
     leader_velocity,
     tie_key,
 )
-from .model import A_IN, A_OUT, INNER, MIN, OUTER, RHO, SIGMA, A, K, L
+from .model import A_IN, A_OUT, BAND_GAIN, INNER, K_PHI, MIN, OUTER, RHO, SIGMA, A, K
 
 DISTANCE, SPEED, ACCEL = range(3)
+LIMIT = 1.0 + VIOLATION_TOLERANCE
+LIMIT2 = LIMIT * LIMIT
 GAP_SAFETY = 1e-9
 """Metres taken off every travel budget, so rounding can never skip a crossing."""
 
@@ -192,79 +194,90 @@ def select_step(
 def _follower_step(
     table,
     pos,
+    new_pos,
     vel,
+    new_vel,
     target,
     u_prime,
-    u,
-    r_now,
-    cos_now,
-    inv_dt,
-    inv_bound,
+    dt,
+    bound,
     t,
     s,
     max_r_ratio,
     min_r,
-    max_speed_ratio,
-    max_accel_ratio,
-    window_accel,
+    max_speed2,
+    max_accel2,
+    window_accel2,
     first_time,
     first_value,
 ):
-    """Law and monitors of every follower at step ``s``; returns how many followers have no
-    target or a broken link (``r > rho``). Monitor arrays come one by one, not in a tuple:
-    inside ``prange``, writes to arrays unpacked from a tuple argument were seen to be lost."""
+    """Step ``s`` for every follower: the law, its monitors, and the Euler update.
+
+    Speed and acceleration monitors hold squared ratios (``(|u|/U_leader)^2``,
+    ``(|du/dt|/A)^2``), which spares two square roots per follower and step.
+
+    Reads positions ``pos`` and last velocities ``vel``; writes ``new_vel`` (the command at
+    time ``t``) and ``new_pos = pos + dt * new_vel``. Returns how many followers have no
+    target or a broken link (``r > rho``). Arrays come one by one, not in a tuple: inside
+    ``prange``, writes to arrays unpacked from a tuple argument were seen to be lost.
+    """
     loose = 0
+    inv_dt2 = 1.0 / (dt * dt)
+    inv_bound2 = 1.0 / (bound * bound)
     for i in prange(1, pos.shape[0]):
         j = target[i]
         if j == NO_TARGET:
-            u[i, 0] = 0.0
-            u[i, 1] = 0.0
-            u[i, 2] = 0.0
+            for c in range(3):
+                new_vel[i, c] = 0.0
+                new_pos[i, c] = pos[i, c]
             loose += 1
             continue
-        vx, vy, vz, u_prime[i], r, cos_theta = law(
+        vx, vy, vz, u_prime_i, r, _ = law(
             table[i, OUTER],
             table[i, INNER],
             table[i, A_OUT],
             table[i, A_IN],
-            table[i, L],
+            table[i, BAND_GAIN],
             table[i, K],
+            table[i, K_PHI],
             table[i, SIGMA],
             pos[j, 0] - pos[i, 0],
             pos[j, 1] - pos[i, 1],
             pos[j, 2] - pos[i, 2],
             u_prime[i],
         )
-        u[i, 0] = vx
-        u[i, 1] = vy
-        u[i, 2] = vz
-        r_now[i] = r
-        cos_now[i] = cos_theta
+        u_prime[i] = u_prime_i
+        new_vel[i, 0] = vx
+        new_vel[i, 1] = vy
+        new_vel[i, 2] = vz
+        new_pos[i, 0] = pos[i, 0] + dt * vx
+        new_pos[i, 1] = pos[i, 1] + dt * vy
+        new_pos[i, 2] = pos[i, 2] + dt * vz
         ratio = r / table[i, RHO]
         max_r_ratio[i] = max(max_r_ratio[i], ratio)
         min_r[i] = min(min_r[i], r)
-        if ratio > 1.0 + VIOLATION_TOLERANCE:
+        if ratio > LIMIT:
             loose += 1
-        if (
-            ratio > 1.0 + VIOLATION_TOLERANCE or r < table[i, MIN] * (1.0 - VIOLATION_TOLERANCE)
-        ) and first_time[DISTANCE, i] == math.inf:
+        if (ratio > LIMIT or r < table[i, MIN] * (1.0 - VIOLATION_TOLERANCE)) and first_time[
+            DISTANCE, i
+        ] == math.inf:
             first_time[DISTANCE, i] = t
             first_value[DISTANCE, i] = r
-        speed_ratio = math.sqrt(vx * vx + vy * vy + vz * vz) * inv_bound
-        max_speed_ratio[i] = max(max_speed_ratio[i], speed_ratio)
-        if speed_ratio > 1.0 + VIOLATION_TOLERANCE and first_time[SPEED, i] == math.inf:
+        speed2 = (vx * vx + vy * vy + vz * vz) * inv_bound2
+        max_speed2[i] = max(max_speed2[i], speed2)
+        if speed2 > LIMIT2 and first_time[SPEED, i] == math.inf:
             first_time[SPEED, i] = t
-            first_value[SPEED, i] = speed_ratio
+            first_value[SPEED, i] = math.sqrt(speed2)
         if s >= 1:
             ax = vx - vel[i, 0]
             ay = vy - vel[i, 1]
             az = vz - vel[i, 2]
-            accel_ratio = math.sqrt(ax * ax + ay * ay + az * az) * inv_dt / table[i, A]
-            max_accel_ratio[i] = max(max_accel_ratio[i], accel_ratio)
-            window_accel[i] = max(window_accel[i], accel_ratio)
-            if accel_ratio > 1.0 + VIOLATION_TOLERANCE and first_time[ACCEL, i] == math.inf:
+            accel2 = (ax * ax + ay * ay + az * az) * inv_dt2 / (table[i, A] * table[i, A])
+            max_accel2[i] = max(max_accel2[i], accel2)
+            window_accel2[i] = max(window_accel2[i], accel2)
+            if accel2 > LIMIT2 and first_time[ACCEL, i] == math.inf:
                 first_time[ACCEL, i] = t
-                first_value[ACCEL, i] = accel_ratio
+                first_value[ACCEL, i] = math.sqrt(accel2)
     return loose
 
 
@@ -280,31 +293,29 @@ def _record(
     pos,
     u,
     target,
-    r_now,
-    cos_now,
-    window_accel,
+    window_accel2,
 ):
+    """Frame ``written``: time, positions, velocities, and ``r`` and ``theta`` computed as
+    the law computes them."""
     rec_time[written] = t
     for i in prange(pos.shape[0]):
         for c in range(3):
             rec_pos[written, i, c] = pos[i, c]
             rec_vel[written, i, c] = u[i, c]
-        if i > 0 and target[i] != NO_TARGET:
-            rec_r[written, i] = r_now[i]
-            rec_theta[written, i] = math.acos(min(1.0, max(-1.0, cos_now[i])))
+        j = target[i] if i > 0 else NO_TARGET
+        if j != NO_TARGET:
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            dz = pos[j, 2] - pos[i, 2]
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            rec_r[written, i] = r
+            cos_theta = dz / r if r > 0.0 else 0.0
+            rec_theta[written, i] = math.acos(min(1.0, max(-1.0, cos_theta)))
         else:
             rec_r[written, i] = np.nan
             rec_theta[written, i] = np.nan
-        rec_accel[written, i] = window_accel[i]
-        window_accel[i] = 0.0
-
-
-def _integrate(pos, prev_pos, vel, u, dt):
-    for i in prange(pos.shape[0]):
-        for c in range(3):
-            prev_pos[i, c] = pos[i, c]
-            pos[i, c] += dt * u[i, c]
-            vel[i, c] = u[i, c]
+        rec_accel[written, i] = math.sqrt(window_accel2[i])
+        window_accel2[i] = 0.0
 
 
 def _compiled(function, parallel: bool):
@@ -323,8 +334,6 @@ follower_step_serial = _compiled(_follower_step, parallel=False)
 follower_step_parallel = _compiled(_follower_step, parallel=True)
 record_serial = _compiled(_record, parallel=False)
 record_parallel = _compiled(_record, parallel=True)
-integrate_serial = _compiled(_integrate, parallel=False)
-integrate_parallel = _compiled(_integrate, parallel=True)
 
 
 @njit(cache=True)
@@ -359,30 +368,22 @@ def leader_semi_connected_grid(table, pos, inv_cell, visited, queue):
 
 
 @njit(cache=True)
-def advance(
-    table,
-    state,
-    leader,
-    settings,
-    frames,
-    monitors,
-    first_time,
-    first_value,
-    scratch,
-):
-    """Run steps ``step_begin <= s < step_end``; returns ``(frames written, connectivity
-    first failure time or inf)``.
+def advance(table, state, leader, settings, frames, monitors, first_time, first_value, scratch):
+    """Run steps ``step_begin <= s < step_end``; returns ``(frames written, first time the
+    sensing graph was found not leader semi-connected, or inf)``.
 
-    ``state`` is ``(pos, prev_pos, vel, target, t_select, u_prime, traveled, gap)``;
-    ``leader`` is ``(until, velocity)``; ``settings`` is ``(bound, dt, seed, step_begin,
-    step_end, total_steps, record_every, graph_every, parallel)``.
+    ``state`` is ``(pos, prev_pos, vel, target, t_select, u_prime, traveled, gap)``, updated
+    in place; ``leader`` is ``(until, velocity)``; ``settings`` is ``(bound, dt, seed,
+    step_begin, step_end, total_steps, record_every, graph_every, parallel)``. Positions
+    and velocities are double-buffered: each step writes the next ones beside the current.
     """
-    pos, prev_pos, vel, target, t_select, u_prime, traveled, gap = state
+    state_pos, state_prev_pos, state_vel, target, t_select, u_prime, traveled, gap = state
     until, leader_vel = leader
     bound, dt, seed, step_begin, step_end, total_steps, record_every, graph_every, parallel = (
         settings
     )
-    n_agents = pos.shape[0]
+    window_accel2 = monitors[4]
+    n_agents = state_pos.shape[0]
     cell = 0.0
     outer_max = 0.0
     for i in range(1, n_agents):
@@ -390,44 +391,35 @@ def advance(
         outer_max = max(outer_max, table[i, OUTER])
     inv_cell = 1.0 / cell
     floor_gap = cell - outer_max
-    u = np.zeros((n_agents, 3))
-    r_now = np.full(n_agents, np.nan)
-    cos_now = np.full(n_agents, np.nan)
+    pos, prev_pos, vel = state_pos, state_prev_pos, state_vel
+    new_vel = np.zeros((n_agents, 3))
+    spare_pos = np.empty((n_agents, 3))
     visited = np.zeros(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
     crossers = np.zeros(n_agents, dtype=np.int64)
     resting = _resting_followers(target)
     n_resting = len(resting)
     grid_arrays = grid.build(pos, resting, inv_cell)
-    window_accel = monitors[4]
     disconnected_at = math.inf
     written = 0
     for s in range(step_begin, step_end):
         t = s * dt
         if s >= 1 and n_resting > 0:
             n_resting -= select_step(
-                table,
-                prev_pos,
-                pos,
-                target,
-                t_select,
-                traveled,
-                gap,
-                grid_arrays,
-                inv_cell,
-                floor_gap,
-                seed,
-                s,
-                dt,
-                scratch,
-                crossers,
-            )
-        u[0, 0], u[0, 1], u[0, 2] = leader_velocity(until, leader_vel, t)
-        step_args = (table, pos, vel, target, u_prime, u, r_now, cos_now, 1.0 / dt, 1.0 / bound)
+                table, prev_pos, pos, target, t_select, traveled, gap, grid_arrays,
+                inv_cell, floor_gap, seed, s, dt, scratch, crossers,
+            )  # fmt: skip
+        new_pos = spare_pos
+        lx, ly, lz = leader_velocity(until, leader_vel, t)
+        new_vel[0, 0], new_vel[0, 1], new_vel[0, 2] = lx, ly, lz
+        new_pos[0, 0] = pos[0, 0] + dt * lx
+        new_pos[0, 1] = pos[0, 1] + dt * ly
+        new_pos[0, 2] = pos[0, 2] + dt * lz
+        args = (table, pos, new_pos, vel, new_vel, target, u_prime, dt, bound, t, s)
         if parallel:
-            loose = follower_step_parallel(*step_args, t, s, *monitors, first_time, first_value)
+            loose = follower_step_parallel(*args, *monitors, first_time, first_value)
         else:
-            loose = follower_step_serial(*step_args, t, s, *monitors, first_time, first_value)
+            loose = follower_step_serial(*args, *monitors, first_time, first_value)
         is_frame = s % record_every == 0 or s == total_steps
         if (
             loose > 0
@@ -437,15 +429,25 @@ def advance(
         ):
             disconnected_at = t
         if is_frame:
-            record_args = (written, t, pos, u, target, r_now, cos_now, window_accel)
+            record_args = (written, t, pos, new_vel, target, window_accel2)
             if parallel:
                 record_parallel(*frames, *record_args)
             else:
                 record_serial(*frames, *record_args)
             written += 1
+        vel, new_vel = new_vel, vel
         if s < total_steps:
-            if parallel:
-                integrate_parallel(pos, prev_pos, vel, u, dt)
-            else:
-                integrate_serial(pos, prev_pos, vel, u, dt)
+            spare_pos = prev_pos
+            prev_pos, pos = pos, new_pos
+    _restore(state_pos, state_prev_pos, state_vel, pos, prev_pos, vel)
     return written, disconnected_at
+
+
+@njit(cache=True)
+def _restore(state_pos, state_prev_pos, state_vel, pos, prev_pos, vel):
+    """Put the latest positions and velocities back into the caller's arrays, whichever
+    buffers they ended in (any may alias any)."""
+    latest, previous, velocity = pos.copy(), prev_pos.copy(), vel.copy()
+    state_pos[:] = latest
+    state_prev_pos[:] = previous
+    state_vel[:] = velocity

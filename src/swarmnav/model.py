@@ -91,6 +91,15 @@ class Follower:
         if problem is not None:
             raise ParameterError(problem[1], problem[2])
 
+    @classmethod
+    def trusted(cls, values: Mapping[str, float]) -> Follower:
+        """A follower from float parameters already checked by :func:`parameter_problem`
+        (for whole tables, which are validated at once)."""
+        follower = object.__new__(cls)
+        for name in PARAMETER_NAMES:
+            object.__setattr__(follower, name, values[name])
+        return follower
+
     @cached_property
     def gains(self) -> Gains:
         """The derived gains ``h, V, a, a', l`` of eq. (9)."""
@@ -158,8 +167,8 @@ def leader_speed_bound(followers: Sequence[Follower]) -> float:
 
 
 # Column layout of the parameter table used by the array kernels (row 0 is the leader).
-RHO, OUTER, INNER, MIN, U, A, K, SIGMA, A_OUT, A_IN, L, V = range(12)
-N_COLUMNS = 12
+RHO, OUTER, INNER, MIN, U, A, K, SIGMA, A_OUT, A_IN, L, V, BAND_GAIN, K_PHI = range(14)
+N_COLUMNS = 14
 
 
 def parameter_table(followers: Sequence[Follower]) -> np.ndarray:
@@ -167,7 +176,8 @@ def parameter_table(followers: Sequence[Follower]) -> np.ndarray:
 
     Row ``i`` is follower ``i`` (1-based, as in the paper); row 0 stands for the leader and is
     all zeros. Columns: ``RHO, OUTER, INNER, MIN, U, A, K, SIGMA`` (the parameters), then the
-    gains ``A_OUT`` (a), ``A_IN`` (a'), ``L`` (l) and ``V``.
+    gains ``A_OUT`` (a), ``A_IN`` (a'), ``L`` (l) and ``V``, and two constants of the law:
+    ``BAND_GAIN`` (``2 l / (rho' - rho'')``, 1/m) and ``K_PHI`` (``sqrt(1 - k^2)``).
     """
     values = np.array([[getattr(f, name) for name in PARAMETER_NAMES] for f in followers])
     return table_from_columns(dict(zip(PARAMETER_NAMES, values.reshape(-1, 8).T, strict=True)))
@@ -182,4 +192,6 @@ def table_from_columns(columns: Mapping[str, np.ndarray]) -> np.ndarray:
     gains = gain_columns(columns)
     table[1:, A_OUT], table[1:, A_IN] = gains["a"], gains["a_inner"]
     table[1:, L], table[1:, V] = gains["l"], gains["V"]
+    table[1:, BAND_GAIN] = 2.0 * gains["l"] / (columns["outer_radius"] - columns["inner_radius"])
+    table[1:, K_PHI] = np.sqrt(1.0 - columns["k"] ** 2)
     return table

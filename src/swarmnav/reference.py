@@ -64,8 +64,8 @@ def simulate_reference(scenario: Scenario, steps: int | None = None) -> Simulati
             state.disconnected_at = t
         if is_frame:
             theta = np.arccos(np.clip(cos_theta, -1.0, 1.0))
-            frames.append((t, state.pos.copy(), u.copy(), r, theta, state.window_accel.copy()))
-            state.window_accel[:] = 0.0
+            frames.append((t, state.pos.copy(), u.copy(), r, theta, np.sqrt(state.window_accel2)))
+            state.window_accel2[:] = 0.0
         if s < total:
             state.prev_pos = state.pos.copy()
             state.pos = state.pos + scenario.dt * u
@@ -113,12 +113,12 @@ def _monitor(
     )
     _note_first(state, DISTANCE, t, moving, broken, r[moving])
     speed = np.linalg.norm(u[moving], axis=1) / bound
-    state.max_speed_ratio[moving] = np.maximum(state.max_speed_ratio[moving], speed)
+    state.max_speed2[moving] = np.maximum(state.max_speed2[moving], speed**2)
     _note_first(state, SPEED, t, moving, speed > 1 + VIOLATION_TOLERANCE, speed)
     if s >= 1:
         accel = np.linalg.norm(u[moving] - state.vel[moving], axis=1) / dt / table[moving, A]
-        state.max_accel_ratio[moving] = np.maximum(state.max_accel_ratio[moving], accel)
-        state.window_accel[moving] = np.maximum(state.window_accel[moving], accel)
+        state.max_accel2[moving] = np.maximum(state.max_accel2[moving], accel**2)
+        state.window_accel2[moving] = np.maximum(state.window_accel2[moving], accel**2)
         _note_first(state, ACCEL, t, moving, accel > 1 + VIOLATION_TOLERANCE, accel)
 
 

@@ -24,6 +24,8 @@ from .errors import ParameterError, PlacementError, ScenarioError
 from .leader import LeaderPath, from_segments, from_waypoints
 from .model import Follower, leader_speed_bound
 from .placement import assumption1_problems, generate_placement
+from .swarmfile import read_swarm
+from .swarms import random_followers
 
 SPEED_TOLERANCE = 1e-9
 """Relative slack allowed above the leader bound (so a bound typed in full is accepted)."""
@@ -80,10 +82,29 @@ class FollowerTable(_Strict):
     position: Vector3 | None = None
 
 
+class RandomFollowers(_Strict):
+    n: Annotated[int, Field(gt=0, le=10_000_000)]
+    seed: Annotated[int, Field(ge=0)] | None = None
+    ranges: dict[str, Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
+        default_factory=dict
+    )
+
+
+class FollowerSource(_Strict):
+    file: str | None = None
+    random: RandomFollowers | None = None
+
+    @model_validator(mode="after")
+    def _one_source(self) -> FollowerSource:
+        if (self.file is None) == (self.random is None):
+            raise ValueError("give exactly one of 'file' or 'random'")
+        return self
+
+
 class ScenarioFile(_Strict):
     simulation: SimulationTable
     leader: LeaderTable
-    followers: Annotated[list[FollowerTable], Field(min_length=1)]
+    followers: Annotated[list[FollowerTable], Field(min_length=1)] | FollowerSource
     allow_unsafe: bool = False
     name: str | None = None
     description: str | None = None
@@ -199,16 +220,20 @@ def parse_scenario(text: str, source: str = "<scenario>", check_placement: bool 
 
 
 def scenario_from_dict(
-    data: dict[str, Any], source: str = "<scenario>", check_placement: bool = True
+    data: dict[str, Any],
+    source: str = "<scenario>",
+    check_placement: bool = True,
+    base_dir: str | Path | None = None,
 ) -> Scenario:
-    """Validate a scenario given as the dict a TOML file parses to."""
-    try:
-        spec = ScenarioFile.model_validate(data)
-    except ValidationError as error:
-        errors = error.errors()
-        first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
-        raise ScenarioError(source, _location(first["loc"]), _rule(first)) from None
-    followers = _followers(spec.followers, source)
+    """Validate a scenario given as the dict a TOML file parses to.
+
+    ``base_dir`` is where a ``[followers] file`` is looked for when its path is relative
+    (default: the folder of ``source`` if it is a file, else the working folder).
+    """
+    spec = _validated(data, source)
+    if base_dir is None:
+        base_dir = Path(source).parent if Path(source).is_file() else Path(".")
+    followers, given = _swarm(spec, source, Path(base_dir))
     leader = _leader(spec.leader, followers, source)
     allow_unsafe = spec.allow_unsafe or spec.leader.allow_unsafe or spec.simulation.allow_unsafe
     bound = leader_speed_bound(followers)
@@ -219,7 +244,7 @@ def scenario_from_dict(
             f"{leader.max_speed:.6g} m/s exceeds the leader speed bound U_leader = min V_i = "
             f"{bound:.6g} m/s (set allow_unsafe = true to run outside the guarantees)",
         )
-    positions, generated = _positions(spec, followers, source, check_placement)
+    positions, generated = _positions(spec, followers, given, source, check_placement)
     return Scenario(
         followers=followers,
         positions=positions,
@@ -241,6 +266,61 @@ def _read(path: Path, source: str) -> str:
         return path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
         raise ScenarioError(source, "", f"cannot be read ({error})") from None
+
+
+def _validated(data: dict[str, Any], source: str) -> ScenarioFile:
+    """The schema check. A ``[followers]`` table (a file or a generator) and
+    ``[[followers]]`` tables are told apart first, so errors point into the form used."""
+    followers = data.get("followers") if isinstance(data, dict) else None
+    try:
+        if not isinstance(followers, dict):
+            return _TablesOnly.model_validate(data)
+        try:
+            FollowerSource.model_validate(followers)
+        except ValidationError as error:
+            _raise_first(error, source, prefix=("followers",))
+        return ScenarioFile.model_validate(data)
+    except ValidationError as error:
+        _raise_first(error, source)
+        raise
+
+
+def _raise_first(error: ValidationError, source: str, prefix: tuple[Any, ...] = ()) -> None:
+    errors = error.errors()
+    first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
+    raise ScenarioError(source, _location((*prefix, *first["loc"])), _rule(first)) from None
+
+
+class _TablesOnly(ScenarioFile):
+    followers: Annotated[list[FollowerTable], Field(min_length=1)]  # type: ignore[assignment]
+
+
+def _swarm(
+    spec: ScenarioFile, source: str, base_dir: Path
+) -> tuple[tuple[Follower, ...], np.ndarray | None]:
+    """The followers and, if every one has a position, their positions (n, 3)."""
+    if isinstance(spec.followers, list):
+        given = [t.position is not None for t in spec.followers]
+        if any(given) and not all(given):
+            missing = given.index(False) + 1
+            raise ScenarioError(
+                source,
+                f"follower {missing}: position",
+                "missing while other followers have one (give every follower a position or none)",
+            )
+        positions = np.array([t.position for t in spec.followers]) if all(given) else None
+        return _followers(spec.followers, source), positions
+    if spec.followers.file is not None:
+        path = Path(spec.followers.file)
+        return read_swarm(path if path.is_absolute() else base_dir / path)
+    generator = spec.followers.random
+    assert generator is not None
+    seed = spec.simulation.seed if generator.seed is None else generator.seed
+    try:
+        ranges = {name: (lo, hi) for name, (lo, hi) in generator.ranges.items()}
+        return tuple(random_followers(generator.n, seed=seed, **ranges)), None
+    except ParameterError as error:
+        raise ScenarioError(source, f"followers.random.ranges.{error.field}", error.rule) from None
 
 
 def _followers(tables: Sequence[FollowerTable], source: str) -> tuple[Follower, ...]:
@@ -265,23 +345,21 @@ def _leader(table: LeaderTable, followers: Sequence[Follower], source: str) -> L
 
 
 def _positions(
-    spec: ScenarioFile, followers: Sequence[Follower], source: str, check: bool
+    spec: ScenarioFile,
+    followers: Sequence[Follower],
+    given: np.ndarray | None,
+    source: str,
+    check: bool,
 ) -> tuple[np.ndarray, bool]:
-    given = [t.position is not None for t in spec.followers]
-    if not any(given):
+    if given is None:
         try:
             placement = generate_placement(followers, spec.leader.position, spec.simulation.seed)
         except PlacementError as error:
             raise ScenarioError(source, "followers", str(error)) from None
         return placement, True
-    if not all(given):
-        missing = given.index(False) + 1
-        raise ScenarioError(
-            source,
-            f"follower {missing}: position",
-            "missing while other followers have one (give every follower a position or none)",
-        )
-    positions = np.array([spec.leader.position] + [t.position for t in spec.followers])
+    positions = np.vstack([np.asarray(spec.leader.position, dtype=float), given])
+    if np.abs(positions).max() > MAX_COORDINATE:
+        raise ScenarioError(source, "followers", f"positions must lie within {MAX_COORDINATE:g} m")
     problems = assumption1_problems(positions, followers) if check else []
     if problems:
         raise ScenarioError(source, "followers", "Assumption 1 violated: " + summarize(problems))
