@@ -16,7 +16,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from .errors import SwarmnavError
+from .errors import ParameterError, SwarmnavError
 from .placement import assumption1_problems
 from .scenario import Scenario, builtin_names, load_scenario, summarize
 
@@ -112,6 +112,49 @@ def check(
         _print_check(sc, summary)
     if problems:
         _fail(f"{sc.source}: followers: Assumption 1 violated: " + summarize(problems))
+
+
+@app.command()
+def generate(
+    n: Annotated[int, typer.Option("--n", min=1, help="Number of followers.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="File to write (.csv or .parquet).")],
+    seed: Annotated[
+        int, typer.Option("--seed", min=0, help="Seed of parameters and placement.")
+    ] = 0,
+    planar: Annotated[
+        bool, typer.Option("--planar", help="Place every follower at z = 0.")
+    ] = False,
+    ranges: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--range",
+            help="Override a parameter's range, as NAME=LOW,HIGH (repeatable); the three "
+            "inner radii take fractions of the next larger radius.",
+        ),
+    ] = None,
+) -> None:
+    """Write a random heterogeneous swarm with a valid placement (Assumption 1) to OUT.
+
+    Columns: the follower keys and x, y, z; use it as `[followers] file = "OUT"`.
+    """
+    from .swarmfile import random_swarm, write_swarm
+
+    overrides = dict(_parse_range(text) for text in ranges or [])
+    try:
+        table = random_swarm(n, seed=seed, planar=planar, **overrides)
+    except ParameterError as error:
+        raise BadInput(f"--range {error.field}: {error.rule}") from None
+    write_swarm(table, out)
+    print(f"wrote {n} followers to {out}")
+
+
+def _parse_range(text: str) -> tuple[str, tuple[float, float]]:
+    name, _, bounds = text.partition("=")
+    try:
+        low, high = (float(v) for v in bounds.split(","))
+    except ValueError:
+        raise BadInput(f"--range {text!r}: expected NAME=LOW,HIGH") from None
+    return name.strip(), (low, high)
 
 
 @app.command()

@@ -12,7 +12,6 @@ import numpy as np
 
 from . import loop
 from .kernels import NO_TARGET
-from .model import parameter_table
 from .result import SimulationResult, Violation
 from .scenario import Scenario
 
@@ -116,7 +115,7 @@ def simulate(
     :func:`swarmnav.placement.placement_tree`); by default every follower starts at rest.
     """
     started = time.perf_counter()
-    table = parameter_table(scenario.followers)
+    table = scenario.table
     state = EngineState.initial(scenario.positions)
     if targets is not None:
         state.target[:] = targets

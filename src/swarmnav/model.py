@@ -21,6 +21,7 @@ from __future__ import annotations
 import itertools
 import math
 import numbers
+import operator
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
 from functools import cached_property
@@ -179,7 +180,7 @@ def parameter_table(followers: Sequence[Follower]) -> np.ndarray:
     gains ``A_OUT`` (a), ``A_IN`` (a'), ``L`` (l) and ``V``, and two constants of the law:
     ``BAND_GAIN`` (``2 l / (rho' - rho'')``, 1/m) and ``K_PHI`` (``sqrt(1 - k^2)``).
     """
-    values = np.array([[getattr(f, name) for name in PARAMETER_NAMES] for f in followers])
+    values = np.array(list(map(operator.attrgetter(*PARAMETER_NAMES), followers)), dtype=float)
     return table_from_columns(dict(zip(PARAMETER_NAMES, values.reshape(-1, 8).T, strict=True)))
 
 

@@ -12,6 +12,7 @@ import math
 import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any
@@ -22,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from .compare import dataclass_equal
 from .errors import ParameterError, PlacementError, ScenarioError
 from .leader import LeaderPath, from_segments, from_waypoints
-from .model import Follower, leader_speed_bound
+from .model import Follower, V, parameter_table
 from .placement import assumption1_problems, generate_placement
 from .swarmfile import read_swarm
 from .swarms import random_followers
@@ -145,10 +146,15 @@ class Scenario:
         """Number of Euler steps: ``duration / dt``, rounded up past rounding noise."""
         return max(1, math.ceil(self.duration / self.dt - 1e-9))
 
+    @cached_property
+    def table(self) -> np.ndarray:
+        """The followers as a parameter table (see :func:`swarmnav.model.parameter_table`)."""
+        return parameter_table(self.followers)
+
     @property
     def leader_speed_bound(self) -> float:
         """``U_leader = min_i V_i`` (m/s)."""
-        return leader_speed_bound(self.followers)
+        return float(self.table[1:, V].min())
 
     @property
     def leader_speed(self) -> float:
@@ -234,9 +240,10 @@ def scenario_from_dict(
     if base_dir is None:
         base_dir = Path(source).parent if Path(source).is_file() else Path(".")
     followers, given = _swarm(spec, source, Path(base_dir))
-    leader = _leader(spec.leader, followers, source)
+    table = parameter_table(followers)
+    bound = float(table[1:, V].min())
+    leader = _leader(spec.leader, bound, source)
     allow_unsafe = spec.allow_unsafe or spec.leader.allow_unsafe or spec.simulation.allow_unsafe
-    bound = leader_speed_bound(followers)
     if leader.max_speed > bound * (1.0 + SPEED_TOLERANCE) and not allow_unsafe:
         raise ScenarioError(
             source,
@@ -245,7 +252,7 @@ def scenario_from_dict(
             f"{bound:.6g} m/s (set allow_unsafe = true to run outside the guarantees)",
         )
     positions, generated = _positions(spec, followers, given, source, check_placement)
-    return Scenario(
+    scenario = Scenario(
         followers=followers,
         positions=positions,
         leader=leader,
@@ -259,6 +266,8 @@ def scenario_from_dict(
         description=spec.description or "",
         placement_generated=generated,
     )
+    scenario.__dict__["table"] = table  # the cached property, already computed
+    return scenario
 
 
 def _read(path: Path, source: str) -> str:
@@ -288,7 +297,8 @@ def _validated(data: dict[str, Any], source: str) -> ScenarioFile:
 def _raise_first(error: ValidationError, source: str, prefix: tuple[Any, ...] = ()) -> None:
     errors = error.errors()
     first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
-    raise ScenarioError(source, _location((*prefix, *first["loc"])), _rule(first)) from None
+    first = {**first, "loc": (*prefix, *first["loc"])}
+    raise ScenarioError(source, _location(first["loc"]), _rule(first)) from None
 
 
 class _TablesOnly(ScenarioFile):
@@ -333,8 +343,8 @@ def _followers(tables: Sequence[FollowerTable], source: str) -> tuple[Follower, 
     return tuple(followers)
 
 
-def _leader(table: LeaderTable, followers: Sequence[Follower], source: str) -> LeaderPath:
-    speed = table.speed if table.speed is not None else leader_speed_bound(followers)
+def _leader(table: LeaderTable, bound: float, source: str) -> LeaderPath:
+    speed = table.speed if table.speed is not None else bound
     try:
         if table.segments is not None:
             pairs = [(s.until, s.direction) for s in table.segments]
@@ -390,24 +400,27 @@ def _location(loc: tuple[Any, ...]) -> str:
     return text or "(top level)"
 
 
+def _models_in(annotation: Any) -> list[type[BaseModel]]:
+    """The pydantic models an annotation holds, however deeply (lists, unions, Annotated)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [m for arg in getattr(annotation, "__args__", ()) for m in _models_in(arg)]
+
+
 def _suggestion(loc: tuple[Any, ...]) -> str:
     """`` (did you mean 'x'?)`` for a misspelt key, from the keys allowed where it stands."""
-    model: type[BaseModel] = ScenarioFile
+    models: list[type[BaseModel]] = [ScenarioFile]
     for item in loc[:-1]:
         if isinstance(item, int):
             continue
-        annotation = model.model_fields[str(item)].annotation
-        nested = [a for a in getattr(annotation, "__args__", (annotation,)) if isinstance(a, type)]
-        nested = [a for a in nested if issubclass(a, BaseModel)] or [
-            a
-            for arg in getattr(annotation, "__args__", ())
-            for a in getattr(arg, "__args__", (arg,))
-            if isinstance(a, type) and issubclass(a, BaseModel)
+        models = [
+            nested
+            for model in models
+            if str(item) in model.model_fields
+            for nested in _models_in(model.model_fields[str(item)].annotation)
         ]
-        if not nested:
-            return ""
-        model = nested[0]
-    close = difflib.get_close_matches(str(loc[-1]), list(model.model_fields), n=1)
+    keys = [key for model in models for key in model.model_fields]
+    close = difflib.get_close_matches(str(loc[-1]), keys, n=1)
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 

@@ -36,17 +36,14 @@ def read_swarm(path: str | Path) -> tuple[tuple[Follower, ...], np.ndarray | Non
     if problem is not None:
         row, field, rule = problem
         raise ScenarioError(source, f"row {row + 1}, column {field}", rule)
-    followers = followers_from_columns(values)
+    rows = np.column_stack([values[name] for name in PARAMETER_NAMES]).tolist()
+    followers = tuple(
+        Follower.trusted(dict(zip(PARAMETER_NAMES, row, strict=True))) for row in rows
+    )
     positions = None
     if "x" in values:
         positions = np.column_stack([values[c] for c in POSITION_COLUMNS])
     return followers, positions
-
-
-def followers_from_columns(values: dict[str, np.ndarray]) -> tuple[Follower, ...]:
-    """Follower objects from columns that :func:`parameter_problem` already accepted."""
-    rows = np.column_stack([values[name] for name in PARAMETER_NAMES]).tolist()
-    return tuple(Follower.trusted(dict(zip(PARAMETER_NAMES, row, strict=True))) for row in rows)
 
 
 def random_swarm(

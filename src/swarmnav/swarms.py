@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import ParameterError
-from .model import Follower
+from .model import PARAMETER_NAMES, Follower, parameter_problem
 
 DEFAULT_RANGES: dict[str, tuple[float, float]] = {
     "sensing_radius": (6.0, 10.0),
@@ -58,4 +58,8 @@ def random_followers(n: int, seed: int = 0, **ranges: tuple[float, float]) -> li
     draws = {name: rng.uniform(lo, hi, size=n) for name, (lo, hi) in spans.items()}
     for name, parent in _FRACTION_OF.items():
         draws[name] = draws[name] * draws[parent]
-    return [Follower(**{name: float(draws[name][i]) for name in spans}) for i in range(n)]
+    problem = parameter_problem(draws)
+    if problem is not None:
+        raise ParameterError(problem[1], f"{problem[2]} for the ranges given")
+    rows = np.column_stack([draws[name] for name in PARAMETER_NAMES]).tolist()
+    return [Follower.trusted(dict(zip(PARAMETER_NAMES, row, strict=True))) for row in rows]
