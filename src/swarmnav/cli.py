@@ -6,6 +6,7 @@ Exit status: 0 done and every guarantee held; 1 done but a guarantee broke; 2 ba
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -65,6 +66,15 @@ def run(
     scenario: ScenarioArgument,
     out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (created).")],
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+    stream: Annotated[
+        bool | None,
+        typer.Option(
+            "--stream/--no-stream",
+            help="Stream frames to OUT/trajectory.h5 as they are recorded (default: when they "
+            "would take more than 256 MiB of memory) instead of writing trajectory.npz.",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """Simulate SCENARIO; write report.json, trajectory.npz and the Fig. 5 figures to OUT.
 
@@ -76,12 +86,32 @@ def run(
 
     sc = load_scenario(scenario)
     _prepare_out(out)
+    sink = _frame_sink(sc, out, stream)
     with _Progress(enabled=not quiet and sys.stderr.isatty()) as update:
-        result = simulate(sc, progress=update)
+        result = simulate(sc, progress=update, frames_to=sink)
     save_run(result, out)
     if not quiet:
         _print_summary(result, out)
     raise typer.Exit(EXIT_OK if result.held else EXIT_BROKEN)
+
+
+STREAM_BYTES = 256 * 2**20
+
+
+def _frame_sink(sc: Scenario, out: Path, stream: bool | None) -> Any:
+    """An HDF5 frame stream in ``out`` when asked, or when frames would not fit comfortably
+    in memory; None (memory) otherwise."""
+    from .engine import frames_between
+    from .framestore import HDF5Frames, frame_bytes
+
+    n_frames = frames_between(0, sc.steps + 1, sc.steps, sc.record_every)
+    if stream is None:
+        stream = frame_bytes(sc.n + 1, n_frames) > STREAM_BYTES
+    if not stream:
+        return None
+    for stale in out.glob(".trajectory.h5.*"):
+        stale.unlink()
+    return HDF5Frames(out / f".trajectory.h5.{os.getpid()}", sc.n + 1)
 
 
 def _prepare_out(out: Path) -> None:

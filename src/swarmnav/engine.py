@@ -11,6 +11,7 @@ import numba
 import numpy as np
 
 from . import loop
+from .framestore import FrameSink, MemoryFrames
 from .kernels import NO_TARGET
 from .result import SimulationResult, Violation
 from .scenario import Scenario
@@ -105,6 +106,7 @@ def simulate(
     progress: ProgressCallback | None = None,
     parallel: bool | None = None,
     targets: np.ndarray | None = None,
+    frames_to: FrameSink | None = None,
 ) -> SimulationResult:
     """Simulate ``scenario`` with the compiled engine; see :class:`SimulationResult`.
 
@@ -113,6 +115,8 @@ def simulate(
     ``targets`` (shape (n + 1,), 0 the leader, -1 none) starts followers already following
     those targets, selected at t = 0 (for instance the tree of
     :func:`swarmnav.placement.placement_tree`); by default every follower starts at rest.
+    ``frames_to`` receives the recorded frames chunk by chunk (default: kept in memory; see
+    :class:`swarmnav.framestore.HDF5Frames` to stream them to disk).
     """
     started = time.perf_counter()
     table = scenario.table
@@ -124,7 +128,7 @@ def simulate(
     total = scenario.steps
     threaded = use_threads(scenario.n) if parallel is None else parallel
     scratch = _scratch(len(table))
-    chunks: list[tuple[np.ndarray, ...]] = []
+    sink = MemoryFrames() if frames_to is None else frames_to
     begin, chunk = 0, 1000
     while begin <= total:
         end = min(total + 1, begin + chunk)
@@ -133,12 +137,12 @@ def simulate(
         )
         tick = time.perf_counter()
         _advance(scenario, table, state, frames, scratch, begin, end, threaded)
-        chunks.append(frames)
+        sink.append(frames)
         chunk = _next_chunk(chunk, end - begin, time.perf_counter() - tick)
         begin = end
         if progress is not None:
             progress(min(begin, total), total)
-    return assemble_result(scenario, state, chunks, time.perf_counter() - started)
+    return assemble_result(scenario, state, sink.frames(), time.perf_counter() - started)
 
 
 def _advance(
@@ -235,19 +239,14 @@ def first_violations(state: EngineState) -> dict[str, Violation | None]:
 
 
 def assemble_result(
-    scenario: Scenario, state: EngineState, chunks: list[tuple[np.ndarray, ...]], wall: float
+    scenario: Scenario, state: EngineState, frames: dict[str, np.ndarray], wall: float
 ) -> SimulationResult:
-    """A :class:`SimulationResult` from the final state and the recorded chunks."""
-    times, pos, vel, r, theta, accel = (np.concatenate([c[k] for c in chunks]) for k in range(6))
+    """A :class:`SimulationResult` from the final state and the recorded frames (arrays by
+    :data:`swarmnav.framestore.FRAME_FIELDS` name; ``times`` is read into memory)."""
     has_target = state.target >= 0
     return SimulationResult(
         scenario=scenario,
-        times=times,
-        positions=pos,
-        velocities=vel,
-        distances=r,
-        theta=theta,
-        accel_peak_ratio=accel,
+        **{**frames, "times": np.asarray(frames["times"])},
         targets=state.target.copy(),
         t_select=state.t_select.copy(),
         max_distance_ratio=np.where(has_target, state.max_r_ratio, np.nan),

@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from .engine import EngineState, assemble_result
+from .framestore import FRAME_FIELDS
 from .kernels import VIOLATION_TOLERANCE
 from .law import law_terms
 from .loop import ACCEL, DISTANCE, SPEED
@@ -70,8 +71,8 @@ def simulate_reference(scenario: Scenario, steps: int | None = None) -> Simulati
             state.prev_pos = state.pos.copy()
             state.pos = state.pos + scenario.dt * u
             state.vel = u
-    chunk = tuple(np.array([f[k] for f in frames]) for k in range(6))
-    return assemble_result(scenario, state, [chunk], time.perf_counter() - started)
+    recorded = {name: np.array([f[k] for f in frames]) for k, name in enumerate(FRAME_FIELDS)}
+    return assemble_result(scenario, state, recorded, time.perf_counter() - started)
 
 
 def _select_targets(

@@ -11,14 +11,17 @@ import json
 import os
 import tempfile
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import h5py
 import numpy as np
 
 from .errors import RunError
+from .framestore import FRAME_FIELDS
 from .leader import LeaderPath
-from .model import PARAMETER_NAMES, Follower
+from .model import A_IN, A_OUT, INNER, MIN, OUTER, PARAMETER_NAMES, RHO, Follower, L, V
 from .result import SimulationResult, Violation
 from .scenario import Scenario
 
@@ -50,7 +53,7 @@ def write_json(data: Any, final: Path) -> Path:
 def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
     """What ``trajectory.npz`` holds. Agent axes: 0 is the leader, ``i`` follower ``i``."""
     sc = result.scenario
-    gains = [f.gains for f in sc.followers]
+    table = sc.table[1:]
     return {
         "times": result.times,
         "positions": result.positions,
@@ -61,9 +64,11 @@ def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
         "targets": result.targets,
         "t_select": result.t_select,
         "parameter_names": np.array(PARAMETER_NAMES),
-        "parameters": np.array([[getattr(f, p) for p in PARAMETER_NAMES] for f in sc.followers]),
+        "parameters": table[:, :8],
         "gain_names": np.array(["h", "V", "a", "a_inner", "l"]),
-        "gains": np.array([[g.h, g.V, g.a, g.a_inner, g.l] for g in gains]),
+        "gains": np.column_stack(
+            [_h(table), table[:, V], table[:, A_OUT], table[:, A_IN], table[:, L]]
+        ),
         "initial_positions": sc.positions,
         "leader_until": sc.leader.until,
         "leader_velocity": sc.leader.velocity,
@@ -94,22 +99,10 @@ def _violation_row(v: Violation | None) -> tuple[float, float, float]:
     return (v.time, -1.0 if v.follower is None else float(v.follower), v.value)
 
 
-def load_run(run_dir: str | Path) -> SimulationResult:
-    """The result saved in ``run_dir`` (its ``trajectory.npz``), equal to the one saved."""
-    path = Path(run_dir) / "trajectory.npz"
-    if not path.is_file():
-        raise RunError(str(run_dir), f"no trajectory.npz in this folder ({path})")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            return _result_from(dict(data))
-    except (OSError, KeyError, ValueError) as error:
-        raise RunError(str(path), f"not a swarmnav trajectory ({error})") from None
-
-
 def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
     followers = tuple(
-        Follower(**dict(zip(PARAMETER_NAMES, row.tolist(), strict=True)))
-        for row in data["parameters"]
+        Follower.trusted(dict(zip(PARAMETER_NAMES, row, strict=True)))
+        for row in np.asarray(data["parameters"], dtype=float).tolist()
     )
     scenario = Scenario(
         followers=followers,
@@ -150,6 +143,10 @@ def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
     )
 
 
+def _h(table: np.ndarray) -> np.ndarray:
+    return np.minimum(table[:, RHO] - table[:, OUTER], table[:, INNER] - table[:, MIN])
+
+
 def write_trajectory(result: SimulationResult, final: Path) -> Path:
     """Write ``trajectory.npz`` (compressed) atomically."""
     with atomic_path(final) as temporary, open(temporary, "wb") as handle:
@@ -157,15 +154,82 @@ def write_trajectory(result: SimulationResult, final: Path) -> Path:
     return Path(final)
 
 
+def streamed_file(result: SimulationResult) -> h5py.File | None:
+    """The HDF5 file a result's frames stream into, or None when they are in memory."""
+    return result.positions.file if isinstance(result.positions, h5py.Dataset) else None
+
+
+def finish_streamed(result: SimulationResult, final: Path) -> Path:
+    """Add everything but the frames to a streamed run's HDF5 file, then rename it to
+    ``final`` (``trajectory.h5``). The result keeps reading its frames from it."""
+    handle = streamed_file(result)
+    assert handle is not None
+    for name, values in trajectory_arrays(result).items():
+        if name in FRAME_FIELDS:
+            continue
+        values = np.asarray(values)
+        if values.dtype.kind == "U":
+            values = values.astype(h5py.string_dtype())
+        handle.create_dataset(name, data=values)
+    handle.flush()
+    os.replace(handle.filename, final)
+    return Path(final)
+
+
+def thinned(result: SimulationResult, max_frames: int) -> SimulationResult:
+    """``result`` with at most about ``max_frames`` frames (every k-th), read into memory."""
+    step = max(1, -(-len(result.times) // max_frames))
+    if step == 1 and streamed_file(result) is None:
+        return result
+    return replace(
+        result, **{name: np.asarray(getattr(result, name)[::step]) for name in FRAME_FIELDS}
+    )
+
+
+PLOT_MAX_FRAMES = 2000
+"""Figures of streamed runs are drawn from at most about this many frames."""
+
+
 def save_run(result: SimulationResult, out_dir: Path, figures: bool = True) -> list[Path]:
-    """Write a run's files into ``out_dir`` (created if needed): the trajectory, the figures
-    and, last, ``report.json``. Returns the paths written."""
+    """Write a run's files into ``out_dir`` (created if needed): the trajectory
+    (``trajectory.npz``, or ``trajectory.h5`` for a run streamed to disk), the figures and,
+    last, ``report.json``. Returns the paths written."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    written = [write_trajectory(result, out_dir / "trajectory.npz")]
+    if streamed_file(result) is not None:
+        written = [finish_streamed(result, out_dir / "trajectory.h5")]
+    else:
+        written = [write_trajectory(result, out_dir / "trajectory.npz")]
     if figures:
         from .plots import write_figures  # matplotlib is only loaded when figures are wanted
 
-        written += write_figures(result, out_dir)
+        written += write_figures(thinned(result, PLOT_MAX_FRAMES), out_dir)
     written.append(write_json(result.report, out_dir / "report.json"))
     return written
+
+
+def load_run(run_dir: str | Path) -> SimulationResult:
+    """The result saved in ``run_dir``, equal to the one saved. From ``trajectory.npz``, or
+    from ``trajectory.h5`` (a streamed run), whose frames are then read lazily."""
+    folder = Path(run_dir)
+    h5_path, npz_path = folder / "trajectory.h5", folder / "trajectory.npz"
+    try:
+        if h5_path.is_file():
+            handle = h5py.File(h5_path, "r")
+            data = {
+                name: handle[name] if name in FRAME_FIELDS else _h5_value(handle[name])
+                for name in handle
+            }
+            return _result_from(data)
+        if npz_path.is_file():
+            with np.load(npz_path, allow_pickle=False) as archive:
+                return _result_from(dict(archive))
+    except (OSError, KeyError, ValueError) as error:
+        raise RunError(str(folder), f"not a swarmnav run ({error})") from None
+    raise RunError(str(run_dir), f"no trajectory.npz or trajectory.h5 in this folder ({folder})")
+
+
+def _h5_value(dataset: h5py.Dataset) -> np.ndarray:
+    if h5py.check_string_dtype(dataset.dtype) is not None:
+        return np.asarray(dataset.asstr()[()])
+    return dataset[()]
