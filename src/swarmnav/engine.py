@@ -164,9 +164,9 @@ def _advance(
         int(scenario.steps),
         int(scenario.record_every),
         int(scenario.graph_every or scenario.record_every),
-        bool(threaded),
     )
-    written, disconnected_at = loop.advance(
+    advance = loop.advance_parallel if threaded else loop.advance_serial
+    written, disconnected_at = advance(
         table,
         (
             state.pos,

@@ -11,7 +11,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Protocol
 
-import h5py
 import numpy as np
 
 FRAME_FIELDS = ("times", "positions", "velocities", "distances", "theta", "accel_peak_ratio")
@@ -47,6 +46,8 @@ class HDF5Frames:
     first axis the frame); :meth:`frames` returns the open, lazily read datasets."""
 
     def __init__(self, path: str | Path, n_agents: int) -> None:
+        import h5py  # loaded only when frames are streamed
+
         self.path = Path(path)
         self.file = h5py.File(self.path, "w")
         for name in FRAME_FIELDS:

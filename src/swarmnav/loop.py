@@ -318,12 +318,13 @@ def _record(
         window_accel2[i] = 0.0
 
 
-def _compiled(function, parallel: bool):
-    """``function`` compiled serial or threaded. Each variant gets its own name, so Numba's
-    on-disk cache (keyed by name and signature, not by flags) keeps them apart."""
+def _compiled(function, parallel: bool, **names):
+    """``function`` compiled serial or threaded, with global ``names`` rebound (so one
+    driver calls either set of kernels). Each variant gets its own name, so Numba's on-disk
+    cache (keyed by name and signature, not by flags) keeps them apart."""
     suffix = "parallel" if parallel else "serial"
     variant = types.FunctionType(
-        function.__code__, function.__globals__, f"{function.__name__}_{suffix}"
+        function.__code__, {**function.__globals__, **names}, f"{function.__name__}_{suffix}"
     )
     variant.__qualname__ = f"{function.__qualname__}_{suffix}"
     variant.__doc__ = function.__doc__
@@ -367,21 +368,23 @@ def leader_semi_connected_grid(table, pos, inv_cell, visited, queue):
     return tail == pos.shape[0]
 
 
-@njit(cache=True)
-def advance(table, state, leader, settings, frames, monitors, first_time, first_value, scratch):
+# The kernels the driver template calls; advance_parallel rebinds them to the threaded ones.
+follower_step = follower_step_serial
+record = record_serial
+
+
+def _advance(table, state, leader, settings, frames, monitors, first_time, first_value, scratch):
     """Run steps ``step_begin <= s < step_end``; returns ``(frames written, first time the
     sensing graph was found not leader semi-connected, or inf)``.
 
     ``state`` is ``(pos, prev_pos, vel, target, t_select, u_prime, traveled, gap)``, updated
     in place; ``leader`` is ``(until, velocity)``; ``settings`` is ``(bound, dt, seed,
-    step_begin, step_end, total_steps, record_every, graph_every, parallel)``. Positions
+    step_begin, step_end, total_steps, record_every, graph_every)``. Positions
     and velocities are double-buffered: each step writes the next ones beside the current.
     """
     state_pos, state_prev_pos, state_vel, target, t_select, u_prime, traveled, gap = state
     until, leader_vel = leader
-    bound, dt, seed, step_begin, step_end, total_steps, record_every, graph_every, parallel = (
-        settings
-    )
+    bound, dt, seed, step_begin, step_end, total_steps, record_every, graph_every = settings
     window_accel2 = monitors[4]
     n_agents = state_pos.shape[0]
     cell = 0.0
@@ -416,10 +419,7 @@ def advance(table, state, leader, settings, frames, monitors, first_time, first_
         new_pos[0, 1] = pos[0, 1] + dt * ly
         new_pos[0, 2] = pos[0, 2] + dt * lz
         args = (table, pos, new_pos, vel, new_vel, target, u_prime, dt, bound, t, s)
-        if parallel:
-            loose = follower_step_parallel(*args, *monitors, first_time, first_value)
-        else:
-            loose = follower_step_serial(*args, *monitors, first_time, first_value)
+        loose = follower_step(*args, *monitors, first_time, first_value)
         is_frame = s % record_every == 0 or s == total_steps
         if (
             loose > 0
@@ -430,10 +430,7 @@ def advance(table, state, leader, settings, frames, monitors, first_time, first_
             disconnected_at = t
         if is_frame:
             record_args = (written, t, pos, new_vel, target, window_accel2)
-            if parallel:
-                record_parallel(*frames, *record_args)
-            else:
-                record_serial(*frames, *record_args)
+            record(*frames, *record_args)
             written += 1
         vel, new_vel = new_vel, vel
         if s < total_steps:
@@ -451,3 +448,12 @@ def _restore(state_pos, state_prev_pos, state_vel, pos, prev_pos, vel):
     state_pos[:] = latest
     state_prev_pos[:] = previous
     state_vel[:] = velocity
+
+
+advance_serial = _compiled(
+    _advance, parallel=False, follower_step=follower_step_serial, record=record_serial
+)
+advance_parallel = _compiled(
+    _advance, parallel=False, follower_step=follower_step_parallel, record=record_parallel
+)
+"""The time loop with the serial or the threaded kernels; only the one used is compiled."""

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numba import njit
-from scipy.spatial import cKDTree
 
 from . import grid
 from .errors import PlacementError
@@ -32,6 +32,8 @@ def assumption1_problems(positions: np.ndarray, followers: Sequence[Follower]) -
     An empty list means the placement is valid. Each entry names the follower and why.
     Neighbours come from a KD-tree, so this is O(n log n).
     """
+    from scipy.spatial import cKDTree  # loaded only when a placement is checked
+
     positions = np.asarray(positions, dtype=float)
     table = parameter_table(followers)
     inner, outer = table[:, INNER], table[:, OUTER]
@@ -70,14 +72,14 @@ def assumption1_problems(positions: np.ndarray, followers: Sequence[Follower]) -
     return problems
 
 
-def _close_pairs(tree: cKDTree, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _close_pairs(tree: Any, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Agent pairs ``(a, b)`` closer than ``radius`` (m), and their distances."""
     pairs = tree.query_pairs(radius, output_type="ndarray")
     a, b = pairs[:, 0], pairs[:, 1]
     return a, b, np.linalg.norm(tree.data[a] - tree.data[b], axis=1)
 
 
-def _nearest_other(tree: cKDTree, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _nearest_other(tree: Any, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distance (m) to, and index of, each agent's nearest other agent."""
     d, idx = tree.query(positions, k=2)
     self_first = idx[:, 0] == np.arange(len(positions))

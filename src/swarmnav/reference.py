@@ -23,11 +23,17 @@ from .scenario import Scenario
 from .targets import choose_target
 
 
-def simulate_reference(scenario: Scenario, steps: int | None = None) -> SimulationResult:
-    """Simulate ``scenario`` step by step in NumPy; ``steps`` caps the number of steps."""
+def simulate_reference(
+    scenario: Scenario, steps: int | None = None, targets: np.ndarray | None = None
+) -> SimulationResult:
+    """Simulate ``scenario`` step by step in NumPy; ``steps`` caps the number of steps and
+    ``targets`` starts from a given target tree, as in :func:`swarmnav.simulate`."""
     started = time.perf_counter()
     table = parameter_table(scenario.followers)
     state = EngineState.initial(scenario.positions)
+    if targets is not None:
+        state.target[1:] = targets[1:]
+        state.t_select[state.target >= 0] = 0.0
     total = scenario.steps if steps is None else min(steps, scenario.steps)
     bound = scenario.leader_speed_bound
     record_every = scenario.record_every

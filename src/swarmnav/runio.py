@@ -9,13 +9,13 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import sys
 import tempfile
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import h5py
 import numpy as np
 
 from .errors import RunError
@@ -154,14 +154,20 @@ def write_trajectory(result: SimulationResult, final: Path) -> Path:
     return Path(final)
 
 
-def streamed_file(result: SimulationResult) -> h5py.File | None:
-    """The HDF5 file a result's frames stream into, or None when they are in memory."""
-    return result.positions.file if isinstance(result.positions, h5py.Dataset) else None
+def streamed_file(result: SimulationResult) -> Any:
+    """The HDF5 file (``h5py.File``) a result's frames stream into, or None when they are
+    in memory."""
+    h5py = sys.modules.get("h5py")  # not loaded: nothing can have been streamed
+    if h5py is None or not isinstance(result.positions, h5py.Dataset):
+        return None
+    return result.positions.file
 
 
 def finish_streamed(result: SimulationResult, final: Path) -> Path:
     """Add everything but the frames to a streamed run's HDF5 file, then rename it to
     ``final`` (``trajectory.h5``). The result keeps reading its frames from it."""
+    import h5py
+
     handle = streamed_file(result)
     assert handle is not None
     for name, values in trajectory_arrays(result).items():
@@ -215,6 +221,8 @@ def load_run(run_dir: str | Path) -> SimulationResult:
     h5_path, npz_path = folder / "trajectory.h5", folder / "trajectory.npz"
     try:
         if h5_path.is_file():
+            import h5py
+
             handle = h5py.File(h5_path, "r")
             data = {
                 name: handle[name] if name in FRAME_FIELDS else _h5_value(handle[name])
@@ -229,7 +237,9 @@ def load_run(run_dir: str | Path) -> SimulationResult:
     raise RunError(str(run_dir), f"no trajectory.npz or trajectory.h5 in this folder ({folder})")
 
 
-def _h5_value(dataset: h5py.Dataset) -> np.ndarray:
+def _h5_value(dataset: Any) -> np.ndarray:
+    import h5py
+
     if h5py.check_string_dtype(dataset.dtype) is not None:
         return np.asarray(dataset.asstr()[()])
     return dataset[()]

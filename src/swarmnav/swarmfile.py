@@ -8,17 +8,20 @@ max_speed, max_accel, k, sigma``) and optionally ``x, y, z`` (m), the initial po
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from .errors import ScenarioError
 from .model import PARAMETER_NAMES, Follower, parameter_problem
 from .placement import generate_placement
 from .swarms import random_followers
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 POSITION_COLUMNS = ("x", "y", "z")
-READERS = {".csv": pd.read_csv, ".parquet": pd.read_parquet, ".pq": pd.read_parquet}
+SUFFIXES = (".csv", ".parquet", ".pq")
 
 
 def read_swarm(path: str | Path) -> tuple[tuple[Follower, ...], np.ndarray | None]:
@@ -59,6 +62,8 @@ def random_swarm(
     defaults), positions by :func:`swarmnav.generate_placement` around the leader at
     ``leader_position``; all from ``seed``. Columns: the follower keys, then ``x, y, z``.
     """
+    import pandas as pd
+
     followers = random_followers(n, seed=seed, **ranges)
     positions = generate_placement(followers, leader_position, seed=seed, planar=planar)
     table = pd.DataFrame([f.as_dict() for f in followers], columns=list(PARAMETER_NAMES))
@@ -72,7 +77,7 @@ def write_swarm(table: pd.DataFrame, path: str | Path) -> Path:
     from .runio import atomic_path
 
     path = Path(path)
-    if path.suffix.lower() not in READERS:
+    if path.suffix.lower() not in SUFFIXES:
         raise ScenarioError(str(path), "", "must end in .csv or .parquet")
     with atomic_path(path) as temporary:
         if path.suffix.lower() == ".csv":
@@ -83,9 +88,11 @@ def write_swarm(table: pd.DataFrame, path: str | Path) -> Path:
 
 
 def _read_frame(path: Path) -> pd.DataFrame:
-    reader = READERS.get(path.suffix.lower())
-    if reader is None:
+    import pandas as pd  # loaded only for swarms given as tables
+
+    if path.suffix.lower() not in SUFFIXES:
         raise ScenarioError(str(path), "", "a swarm file must end in .csv or .parquet")
+    reader = pd.read_csv if path.suffix.lower() == ".csv" else pd.read_parquet
     if not path.is_file():
         raise ScenarioError(str(path), "", "no such file")
     try:
