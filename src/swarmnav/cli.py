@@ -247,10 +247,11 @@ def _print_summary(result: Any, out: Path) -> None:
         "max |du/dt|/A",
         title=f"{report['scenario']}: {report['steps']} steps",
     )
-    for f in report["followers"]:
+    shown = _summary_rows(report["followers"])
+    for f in shown:
         table.add_row(
             str(f["number"]),
-            str(f["target"]),
+            "-" if f["target"] is None else str(f["target"]),
             _fmt(f["t_select"]),
             _fmt(f["max_distance_ratio"]),
             _fmt(f["min_distance"]),
@@ -258,12 +259,34 @@ def _print_summary(result: Any, out: Path) -> None:
             _fmt(f["max_accel_ratio"]),
         )
     console.print(table)
+    if len(shown) < len(report["followers"]):
+        selected = sum(f["target"] is not None for f in report["followers"])
+        console.print(
+            f"{len(shown)} of {len(report['followers'])} followers shown (those closest to a "
+            f"bound); {selected} selected a target; all are in report.json"
+        )
     for name, entry in report["guarantees"].items():
         status = "[green]held[/]" if entry["held"] else f"[red]broke[/] {entry['first_violation']}"
         console.print(f"{name:13s} {status}")
     if not report["guarantees_apply"]:
         console.print("[yellow]leader faster than the bound: the guarantees do not apply[/]")
     console.print(f"wrote {out}/report.json, trajectory.npz and figures")
+
+
+SUMMARY_ROWS = 20
+
+
+def _summary_rows(followers: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """All followers, or for large swarms the :data:`SUMMARY_ROWS` nearest to a bound."""
+    if len(followers) <= SUMMARY_ROWS:
+        return followers
+
+    def closeness(f: dict[str, Any]) -> float:
+        ratios = (f["max_distance_ratio"], f["max_speed_ratio"], f["max_accel_ratio"])
+        return max(r for r in ratios if r is not None) if f["target"] is not None else -1.0
+
+    nearest = sorted(followers, key=closeness, reverse=True)[:SUMMARY_ROWS]
+    return sorted(nearest, key=lambda f: f["number"])
 
 
 def _fmt(value: float | None) -> str:
