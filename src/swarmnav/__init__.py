@@ -19,6 +19,23 @@ from .runio import load_run, save_run
 from .scenario import Scenario, builtin_names, load_scenario, parse_scenario
 from .swarms import random_followers
 
+_LAZY = {
+    "load_sweep": ("sweepstore", "load_sweep"),
+    "run_sweep": ("sweeprun", "run_sweep"),
+    "load_sweep_file": ("sweep", "load_sweep_file"),
+}
+
+
+def __getattr__(name: str):
+    """Sweep functions, imported on first use so that ``import swarmnav`` stays light."""
+    if name in _LAZY:
+        import importlib
+
+        module, attribute = _LAZY[name]
+        return getattr(importlib.import_module(f".{module}", __name__), attribute)
+    raise AttributeError(f"module 'swarmnav' has no attribute {name!r}")
+
+
 __all__ = [
     "Follower",
     "FollowerController",
@@ -42,8 +59,11 @@ __all__ = [
     "leader_speed_bound",
     "load_run",
     "load_scenario",
+    "load_sweep",
+    "load_sweep_file",
     "parse_scenario",
     "random_followers",
+    "run_sweep",
     "save_run",
     "simulate",
 ]

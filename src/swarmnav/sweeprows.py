@@ -1,0 +1,138 @@
+"""One sweep run as one table row: the report's figures, flattened, plus swarm geometry.
+
+Columns (units): ``n_followers``; ``leader_speed_bound`` and ``leader_speed`` (m/s);
+``speed_factor`` (leader speed / bound); ``guarantees_apply``; ``held`` (every guarantee);
+``connected_always``; ``first_disconnection_time`` (s, NaN if never); ``all_followers_selected``;
+for ``distance``, ``speed`` and ``acceleration``: ``*_held``, ``*_max_ratio`` (max ``r/rho``,
+``|u|/U_leader``, ``|du/dt|/A``) and ``*_first_violation`` (s, NaN if never);
+``distance_min`` (m, closest any follower came to its target); ``min_agent_distance`` (m,
+closest pair of agents, leader included, over the recorded frames); ``extent_mean``,
+``extent_max`` and ``extent_final`` (m, the swarm extent: the largest follower distance from
+the followers' centroid, averaged over the frames, its maximum, and at the last frame);
+``sim_time_s`` (s, time in :func:`swarmnav.simulate`). Scalar entries of a report ``metrics``
+table, when there is one, become ``metrics.NAME`` columns.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from .result import SimulationResult
+
+RATIOS = ("distance", "speed", "acceleration")
+FIGURE_DTYPES: dict[str, str] = {
+    "n_followers": "Int64",
+    "leader_speed_bound": "float64",
+    "leader_speed": "float64",
+    "speed_factor": "float64",
+    "guarantees_apply": "boolean",
+    "held": "boolean",
+    "connected_always": "boolean",
+    "first_disconnection_time": "float64",
+    "all_followers_selected": "boolean",
+    **{
+        f"{name}_{what}": dtype
+        for name in RATIOS
+        for what, dtype in (("held", "boolean"), ("max_ratio", "float64"))
+    },
+    **{f"{name}_first_violation": "float64" for name in RATIOS},
+    "distance_min": "float64",
+    "min_agent_distance": "float64",
+    "extent_mean": "float64",
+    "extent_max": "float64",
+    "extent_final": "float64",
+    "sim_time_s": "float64",
+}
+_KDTREE_ABOVE = 256  # agents: beyond this many, pairs are found with a k-d tree
+
+
+def result_row(result: SimulationResult) -> dict[str, Any]:
+    """The figures of one run (see the module docstring), JSON-like scalars only."""
+    report = result.report
+    guarantees = report["guarantees"]
+    row: dict[str, Any] = {
+        "n_followers": report["n_followers"],
+        "leader_speed_bound": report["leader_speed_bound"],
+        "leader_speed": report["leader_speed"],
+        "speed_factor": report["leader_speed"] / report["leader_speed_bound"],
+        "guarantees_apply": report["guarantees_apply"],
+        "held": all(entry["held"] for entry in guarantees.values()),
+        "connected_always": report["connected_always"],
+        "first_disconnection_time": _float(report["first_disconnection_time"]),
+        "all_followers_selected": report["all_followers_selected"],
+        "distance_min": _float(guarantees["distance"]["min_distance"]),
+    }
+    for name in RATIOS:
+        entry = guarantees[name]
+        row[f"{name}_held"] = entry["held"]
+        row[f"{name}_max_ratio"] = _float(entry["max_ratio"])
+        first = entry["first_violation"]
+        row[f"{name}_first_violation"] = math.nan if first is None else first["time"]
+    row["min_agent_distance"] = min_pair_distance(result.positions)
+    row["extent_mean"], row["extent_max"], row["extent_final"] = swarm_extent(result.positions)
+    row["sim_time_s"] = result.wall_time
+    row.update(_metrics(report))
+    return row
+
+
+def _float(value: float | None) -> float:
+    return math.nan if value is None else float(value)
+
+
+def _metrics(report: dict[str, Any]) -> dict[str, Any]:
+    metrics = report.get("metrics")
+    if not isinstance(metrics, dict):
+        return {}
+    return {
+        f"metrics.{name}": value
+        for name, value in metrics.items()
+        if isinstance(value, (int, float, bool)) or value is None
+    }
+
+
+def min_pair_distance(positions: np.ndarray) -> float:
+    """Smallest distance (m) between any two agents over frames ``positions`` (F, N, 3)."""
+    frames, agents, _ = positions.shape
+    if agents < 2 or frames == 0:
+        return math.nan
+    if agents > _KDTREE_ABOVE:
+        return _min_pair_kdtree(positions)
+    return math.sqrt(_min_squared_gap(np.ascontiguousarray(positions, dtype=np.float64)))
+
+
+@njit(cache=True)
+def _min_squared_gap(positions: np.ndarray) -> float:
+    best = np.inf
+    for f in range(positions.shape[0]):
+        p = positions[f]
+        for i in range(p.shape[0]):
+            for j in range(i + 1, p.shape[0]):
+                dx, dy, dz = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1], p[j, 2] - p[i, 2]
+                best = min(best, dx * dx + dy * dy + dz * dz)
+    return best
+
+
+def _min_pair_kdtree(positions: np.ndarray) -> float:
+    from scipy.spatial import cKDTree
+
+    best = math.inf
+    for frame in positions:
+        distances, _ = cKDTree(frame).query(frame, k=2)
+        best = min(best, float(distances[:, 1].min()))
+    return best
+
+
+def swarm_extent(positions: np.ndarray) -> tuple[float, float, float]:
+    """The swarm extent (m): the largest distance of a follower from the followers' centroid,
+    from frames ``positions`` (F, n+1, 3; leader in column 0), as its mean over the frames,
+    its maximum and its value at the last frame."""
+    followers = positions[:, 1:, :]
+    if followers.shape[0] == 0 or followers.shape[1] == 0:
+        return math.nan, math.nan, math.nan
+    centroid = followers.mean(axis=1, keepdims=True)
+    extent = np.linalg.norm(followers - centroid, axis=2).max(axis=1)
+    return float(extent.mean()), float(extent.max()), float(extent[-1])
