@@ -2,7 +2,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: paper test bench lint clean
+.PHONY: paper test bench lint clean chromium
 
 $(BIN)/swarmnav: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,8 +13,23 @@ $(BIN)/swarmnav: pyproject.toml
 paper: $(BIN)/swarmnav
 	$(BIN)/swarmnav run paper --out results/paper
 
-test: $(BIN)/swarmnav
+test: $(BIN)/swarmnav chromium
 	$(BIN)/python -m pytest
+
+# The viewer's browser test needs Debian's chromium: installed here when missing and we are
+# root with apt-get; otherwise (or if the install fails) the test is skipped with a message.
+chromium:
+	@if ! command -v chromium >/dev/null 2>&1 && [ ! -x /usr/bin/chromium ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing Debian's chromium for the browser test"; \
+	    export DEBIAN_FRONTEND=noninteractive; \
+	    { apt-get install -y -q chromium >/dev/null 2>&1 || \
+	      { apt-get update -q >/dev/null 2>&1 && apt-get install -y -q chromium >/dev/null 2>&1; }; } || \
+	    echo "could not install chromium: the browser test will be skipped"; \
+	  else \
+	    echo "chromium not found (and not root with apt-get): the browser test will be skipped"; \
+	  fi; \
+	fi
 
 bench: $(BIN)/swarmnav
 	$(BIN)/python benchmarks/bench_engine.py

@@ -27,7 +27,7 @@ COMMAND = [sys.executable, "-m", "swarmnav"]
 ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
 TIMEOUT = 600  # the first run may compile the engine
 
-FIGURES = ("fig5a", "fig5b", "fig5c", "fig5d", "fig5e")
+FIGURES = ("fig5a", "fig5b", "fig5c", "fig5d", "fig5e", "fig6")
 FRAME_ARRAYS = ("positions", "velocities", "distances", "theta", "accel_peak_ratio")
 FOLLOWER_REPORT_KEYS = {
     "number",
@@ -241,7 +241,7 @@ def test_run_writes_every_file_and_no_leftovers(sims: dict[str, Any]) -> None:
         assert len(pngs) == 1, (prefix, names)
         assert (out / pngs[0]).read_bytes().startswith(b"\x89PNG")
     assert not [n for n in names if n.startswith(".")], names
-    assert len(names) == 7, names
+    assert len(names) == len(FIGURES) + 2, names
 
 
 def test_report_json(sims: dict[str, Any]) -> None:

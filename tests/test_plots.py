@@ -13,8 +13,10 @@ from matplotlib.figure import Figure
 import swarmnav as sn
 from swarmnav import plots
 
-NAMES = ["trajectories", "distance_ratio", "speed_ratio", "accel_ratio", "theta"]
-FILES = [f"fig5{letter}_{name}" for letter, name in zip("abcde", NAMES, strict=True)]
+PAPER = ["trajectories", "distance_ratio", "speed_ratio", "accel_ratio", "theta"]
+NAMES = [*PAPER, "swarm_metrics"]
+FILES = [f"fig5{letter}_{name}" for letter, name in zip("abcde", PAPER, strict=True)]
+FILES.append("fig6_swarm_metrics")
 
 
 @pytest.fixture(scope="module")
@@ -150,8 +152,8 @@ def test_theta_in_degrees(result):
 
 def test_follower_colours_consistent(result):
     colours = [
-        [line.get_color() for line in _follower_lines(plot(result, None).axes[0])]
-        for plot in plots.FIGURES.values()
+        [line.get_color() for line in _follower_lines(plots.FIGURES[name](result, None).axes[0])]
+        for name in PAPER
     ]
     for other in colours[1:]:
         np.testing.assert_allclose(other, colours[0])
@@ -161,8 +163,8 @@ def test_follower_colours_consistent(result):
 def test_many_followers_use_a_colour_bar(big_result):
     n = big_result.scenario.n
     assert n > 10
-    for plot in plots.FIGURES.values():
-        fig = plot(big_result, None)
+    for name in PAPER:
+        fig = plots.FIGURES[name](big_result, None)
         ax, bar = fig.axes
         assert bar.get_ylabel() == "follower"
         assert len(_follower_lines(ax)) == n
@@ -184,3 +186,83 @@ def test_draws_on_a_given_axes(result):
 def test_no_pyplot_needed():
     code = "import sys, swarmnav.plots; sys.exit('matplotlib.pyplot' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+@pytest.fixture(scope="module")
+def crowd_result() -> sn.SimulationResult:
+    """More than LINES_MAX followers: indicator figures become summary bands."""
+    followers = sn.random_followers(plots.LINES_MAX + 6, seed=2)
+    positions = sn.generate_placement(followers, seed=2)
+    sc = sn.load_scenario("paper").with_changes(
+        followers=tuple(followers), positions=positions, duration=3.0
+    )
+    return sn.simulate(sc)
+
+
+def test_crowds_get_a_summary_band(crowd_result):
+    ax = plots.plot_distance_ratio(crowd_result).axes[0]
+    assert _follower_lines(ax) == []
+    labels = {line.get_label(): line for line in ax.get_lines()}
+    ratios = crowd_result.distance_ratio[:, 1:]
+    some = np.isfinite(ratios).any(axis=1)
+    np.testing.assert_allclose(labels["max"].get_ydata()[some], np.nanmax(ratios[some], axis=1))
+    np.testing.assert_allclose(
+        labels["median"].get_ydata()[some], np.nanmedian(ratios[some], axis=1)
+    )
+    assert len(_bound_lines(ax)) == 1
+    assert len(ax.collections) == 2  # 5-95 % band and min-max envelope
+    assert len(ax.figure.axes) == 1  # no colour bar: the band is not by follower
+    assert {"median", "max", "bound 1"} <= {t.get_text() for t in ax.get_legend().get_texts()}
+
+
+def test_crowd_trajectories_draw_a_subset(crowd_result):
+    ax = plots.plot_trajectories(crowd_result).axes[0]
+    drawn = plots.drawn_followers(crowd_result.scenario.n)
+    assert len(drawn) == plots.LINES_MAX and drawn[0] == 1
+    assert drawn[-1] == crowd_result.scenario.n
+    assert [line.get_label() for line in _follower_lines(ax)] == [f"follower {i}" for i in drawn]
+
+
+def test_swarm_metrics_figure(result):
+    from swarmnav.metrics import METRIC_NAMES, result_metrics
+
+    fig = plots.plot_swarm_metrics(result)
+    panels = fig.axes
+    assert len(panels) == len(METRIC_NAMES)
+    values = result_metrics(result)
+    for panel, name in zip(panels, METRIC_NAMES, strict=True):
+        (line, *_) = panel.get_lines()
+        np.testing.assert_array_equal(line.get_xdata(), result.times)
+        np.testing.assert_array_equal(line.get_ydata(), values[name])
+        assert panel.get_ylabel()
+    assert panels[-1].get_xlabel() == "t [s]"
+    assert "[m]" in panels[-1].get_ylabel()
+    smallest = min(f.min_radius for f in result.scenario.followers)
+    assert any(np.allclose(line.get_ydata(), smallest) for line in panels[-1].get_lines())
+
+
+def test_swarm_metrics_in_a_given_axes(result):
+    fig = Figure()
+    ax = fig.add_subplot(1, 2, 2)
+    assert plots.plot_swarm_metrics(result, ax=ax) is fig
+    assert len(fig.axes) == 4 and ax not in fig.axes
+
+
+def test_result_plot_returns_every_figure(result):
+    figures = result.plot()
+    assert list(figures) == NAMES
+    assert all(isinstance(fig, Figure) for fig in figures.values())
+
+
+def test_plots_from_a_saved_run_match(result, tmp_path):
+    sn.save_run(result, tmp_path, figures=False)
+    loaded = sn.load_run(tmp_path)
+    assert loaded == result
+    for name in PAPER:
+        ours = _follower_lines(plots.FIGURES[name](result, None).axes[0])
+        theirs = _follower_lines(plots.FIGURES[name](loaded, None).axes[0])
+        for a, b in zip(ours, theirs, strict=True):
+            np.testing.assert_array_equal(
+                a.get_data_3d() if name == "trajectories" else a.get_ydata(),
+                b.get_data_3d() if name == "trajectories" else b.get_ydata(),
+            )

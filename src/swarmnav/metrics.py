@@ -26,26 +26,33 @@ name                           meaning
 
 from __future__ import annotations
 
+import warnings
+from typing import Any
+
 import numpy as np
 from scipy import sparse
 from scipy.linalg import eigh
 from scipy.sparse.csgraph import connected_components, laplacian
-from scipy.sparse.linalg import eigsh
+from scipy.sparse.linalg import eigsh, lobpcg
 from scipy.spatial import cKDTree
 
 METRIC_NAMES = ("algebraic_connectivity", "components", "tree_depth", "min_pair_distance")
 """The keys of :func:`frame_metrics`, in report order."""
 
 METRIC_LABELS = {
-    "algebraic_connectivity": r"algebraic connectivity $\lambda_2$ (dimensionless)",
-    "components": "connected components",
-    "tree_depth": "target-tree depth (links)",
-    "min_pair_distance": "min distance between agents [m]",
+    "algebraic_connectivity": (r"algebraic connectivity $\lambda_2$", r"$\lambda_2$ [-]"),
+    "components": ("connected components of the mutual sensing graph", "components"),
+    "tree_depth": ("depth of the target tree", "depth [links]"),
+    "min_pair_distance": ("smallest distance between any two agents", "distance [m]"),
 }
-"""Axis labels (with units) of each metric, for figures."""
+"""Title and axis label (with units) of each metric, for figures."""
 
 DENSE_MAX_AGENTS = 200
 """Up to this many agents ``lambda_2`` comes from a dense eigensolver; beyond, from a sparse one."""
+
+DIRECT_MAX_AGENTS = 2000
+"""Up to this many agents a cold start factorises ``L`` (shift-invert); beyond, and whenever a
+warm start exists, the solver iterates (LOBPCG: cost about linear in the number of links)."""
 
 
 def sensing_pairs(positions: np.ndarray, sensing_radius: np.ndarray) -> np.ndarray:
@@ -63,6 +70,7 @@ def sensing_pairs(positions: np.ndarray, sensing_radius: np.ndarray) -> np.ndarr
     pairs = cKDTree(positions).query_pairs(reach, output_type="ndarray")
     if not len(pairs):
         return np.empty((0, 2), dtype=np.intp)
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]  # a stable order, frame to frame
     gap = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
     keep = gap <= np.minimum(rho[pairs[:, 0]], rho[pairs[:, 1]])
     return pairs[keep].astype(np.intp)
@@ -70,8 +78,10 @@ def sensing_pairs(positions: np.ndarray, sensing_radius: np.ndarray) -> np.ndarr
 
 def sensing_graph(positions: np.ndarray, sensing_radius: np.ndarray) -> sparse.csr_array:
     """Symmetric 0/1 adjacency (shape (n+1, n+1), sparse) of the mutual sensing graph."""
-    count = len(positions)
-    pairs = sensing_pairs(positions, sensing_radius)
+    return _graph_from_pairs(sensing_pairs(positions, sensing_radius), len(positions))
+
+
+def _graph_from_pairs(pairs: np.ndarray, count: int) -> sparse.csr_array:
     rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
     cols = np.concatenate([pairs[:, 1], pairs[:, 0]])
     ones = np.ones(len(rows))
@@ -84,24 +94,86 @@ def component_count(graph: sparse.sparray | np.ndarray) -> int:
     return int(count)
 
 
-def algebraic_connectivity(graph: sparse.sparray | np.ndarray) -> float:
+def algebraic_connectivity(
+    graph: sparse.sparray | np.ndarray, guess: np.ndarray | None = None
+) -> float:
     """``lambda_2`` of the Laplacian ``L = D - A`` of ``graph`` (adjacency, (N, N)).
 
-    0 when the graph is disconnected (or has fewer than two vertices). Dense eigensolver up to
-    :data:`DENSE_MAX_AGENTS` vertices, shift-invert Lanczos beyond.
+    0 when the graph is disconnected (or has fewer than two vertices). A dense eigensolver up
+    to :data:`DENSE_MAX_AGENTS` vertices. Beyond: LOBPCG on the complement of the constant
+    vector with a Jacobi preconditioner when ``guess`` (shape (N, 2), e.g. :func:`fiedler_block`
+    of the previous frame) warm-starts it or above :data:`DIRECT_MAX_AGENTS` vertices, else
+    (or if LOBPCG does not converge) shift-invert Lanczos.
     """
+    return _connectivity(graph, guess)[0]
+
+
+def fiedler_block(
+    graph: sparse.sparray | np.ndarray, guess: np.ndarray | None = None
+) -> np.ndarray | None:
+    """The eigenvectors of ``lambda_2`` and ``lambda_3`` ((N, 2)), for warm-starting
+    :func:`algebraic_connectivity` on a similar graph; None for small or split graphs."""
+    return _connectivity(graph, guess)[1]
+
+
+def _connectivity(
+    graph: sparse.sparray | np.ndarray, guess: np.ndarray | None
+) -> tuple[float, np.ndarray | None]:
     graph = sparse.csr_array(graph, dtype=float)
     count = graph.shape[0]
     if count < 2 or component_count(graph) > 1:
-        return 0.0
-    lap = laplacian(graph)
+        return 0.0, None
+    lap = sparse.csr_array(laplacian(graph))
     if count <= DENSE_MAX_AGENTS:
         (value,) = eigh(lap.toarray(), eigvals_only=True, subset_by_index=[1, 1])
-    else:
-        shift = -1e-3  # L - shift*I is positive definite: eigenvalues nearest it are 0, lambda_2
-        values = eigsh(sparse.csc_matrix(lap), k=2, sigma=shift, which="LM", tol=1e-10)[0]
-        value = np.sort(values)[1]
-    return float(max(value, 0.0))
+        return float(max(value, 0.0)), None
+    warm = guess is not None and guess.shape == (count, 2)
+    value, block = None, None
+    if warm or count > DIRECT_MAX_AGENTS:
+        value, block = _lobpcg_second(lap, guess if warm else None)
+    if value is None:
+        value, block = _shift_invert_second(lap)
+    return max(value, 0.0), block
+
+
+def _shift_invert_second(lap: sparse.csr_array) -> tuple[float, np.ndarray]:
+    """``lambda_2`` of a connected Laplacian by shift-invert Lanczos, with the eigenvectors of
+    ``lambda_2`` and ``lambda_3`` (a warm start for :func:`_lobpcg_second`)."""
+    shift = -1e-3  # L - shift*I is positive definite: eigenvalues nearest it are 0, lambda_2, ...
+    values, vectors = eigsh(sparse.csc_matrix(lap), k=3, sigma=shift, which="LM", tol=1e-10)
+    order = np.argsort(values)
+    return float(values[order[1]]), vectors[:, order[1:3]]
+
+
+_LOBPCG_TOL = 1e-7  # residual norm relative to the largest degree
+
+
+def _lobpcg_second(lap: sparse.csr_array, guess: np.ndarray | None) -> tuple[float | None, Any]:
+    """``lambda_2`` of a connected Laplacian by LOBPCG, or None when it did not converge."""
+    count = lap.shape[0]
+    degree = lap.diagonal()
+    start = guess if guess is not None and guess.shape == (count, 2) else None
+    if start is None:
+        start = np.random.default_rng(0).normal(size=(count, 2))
+    constant = np.ones((count, 1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # non-convergence is checked below
+        values, vectors = lobpcg(
+            lap,
+            start,
+            M=sparse.diags_array(1.0 / degree),
+            Y=constant,
+            largest=False,
+            tol=_LOBPCG_TOL,
+            maxiter=500,
+        )
+    order = np.argsort(values)
+    values, vectors = values[order], vectors[:, order]
+    residual = np.linalg.norm(lap @ vectors[:, 0] - values[0] * vectors[:, 0])
+    residual /= np.linalg.norm(vectors[:, 0])
+    if not np.isfinite(values[0]) or residual > 1e3 * _LOBPCG_TOL * degree.max():
+        return None, None
+    return float(values[0]), vectors
 
 
 def tree_depth(targets: np.ndarray) -> int:
@@ -178,9 +250,10 @@ def frame_metrics(
     """
     positions = np.asarray(positions, dtype=float)
     times = np.asarray(times, dtype=float)
-    rho = np.asarray(sensing_radius, dtype=float)
+    rho = np.array(sensing_radius, dtype=float)
     if len(rho) == positions.shape[1] - 1:
         rho = np.concatenate([[np.inf], rho])
+    rho[0] = np.inf  # the leader links to every follower that senses it
     out = {name: np.empty(len(times)) for name in METRIC_NAMES}
     out["tree_depth"][:] = _depth_over_time(times, targets, t_select)
     if positions.shape[1] <= BATCH_MAX_AGENTS:
@@ -192,10 +265,17 @@ def frame_metrics(
             out["components"][chunk] = comp
             out["min_pair_distance"][chunk] = gap
         return out
+    key, lam, components, block = b"", 0.0, 0, None
     for frame in range(len(times)):
-        graph = sensing_graph(positions[frame], rho)
-        out["algebraic_connectivity"][frame] = algebraic_connectivity(graph)
-        out["components"][frame] = component_count(graph)
+        pairs = sensing_pairs(positions[frame], rho)
+        if pairs.tobytes() != key:  # the graph changed: recompute its spectrum and components
+            key = pairs.tobytes()
+            graph = _graph_from_pairs(pairs, positions.shape[1])
+            lam, found = _connectivity(graph, block)
+            block = found if found is not None else block
+            components = component_count(graph)
+        out["algebraic_connectivity"][frame] = lam
+        out["components"][frame] = components
         out["min_pair_distance"][frame] = min_pair_distance(positions[frame])
     return out
 
@@ -207,32 +287,92 @@ _BATCH_CELLS = 2_000_000  # matrix entries per stack, to bound memory
 
 
 def _depth_over_time(times: np.ndarray, targets: np.ndarray, t_select: np.ndarray) -> np.ndarray:
-    """:func:`tree_depth` at each time: computed once per distinct set of held targets."""
-    events = np.unique(np.asarray(t_select)[np.isfinite(t_select)])
-    depths = np.array([tree_depth(targets_at(t, targets, t_select)) for t in events] or [0])
-    slot = np.searchsorted(events, times, side="right") - 1  # last event at or before t
-    return np.where(slot >= 0, depths[np.maximum(slot, 0)], 0).astype(float)
+    """:func:`tree_depth` of the targets held at each time, from one pass over the tree.
+
+    Follower ``i`` counts from the time its whole chain of targets is held (the latest
+    ``t_select`` along the chain), with its depth in the final tree.
+    """
+    targets = np.asarray(targets, dtype=np.intp)
+    t_select = np.asarray(t_select, dtype=float)
+    depth = np.full(len(targets), -1, dtype=np.intp)
+    depth[0] = 0
+    held_from = np.full(len(targets), -np.inf)
+    has = (targets >= 0) & np.isfinite(t_select)
+    has[0] = False
+    parent = np.where(has, targets, 0)
+    for _ in range(len(targets)):
+        ready = has & (depth < 0) & (depth[parent] >= 0)
+        if not ready.any():
+            break
+        depth[ready] = depth[parent[ready]] + 1
+        held_from[ready] = np.maximum(t_select[ready], held_from[parent[ready]])
+    counted = np.flatnonzero(depth > 0)
+    order = counted[np.argsort(held_from[counted], kind="stable")]
+    deepest = np.maximum.accumulate(depth[order]) if len(order) else np.zeros(0, dtype=np.intp)
+    slot = np.searchsorted(held_from[order], times, side="right") - 1
+    return np.where(slot >= 0, deepest[np.maximum(slot, 0)] if len(order) else 0, 0).astype(float)
 
 
 def _dense_batch(positions: np.ndarray, rho: np.ndarray) -> tuple[np.ndarray, ...]:
     """``lambda_2``, component count and min pair distance for a stack (B, N, 3) of frames.
 
-    Components: the reachability matrix ``R`` (boolean closure of ``A + I`` by repeated
-    squaring) gives ``sum_i 1 / |component(i)|`` = the number of components.
+    The graph changes far less often than the frames, so the spectrum and the components are
+    computed once per distinct adjacency matrix. Components: the reachability matrix ``R``
+    (boolean closure of ``A + I`` by repeated squaring) gives
+    ``sum_i 1 / |component(i)|`` = the number of components.
     """
     count = positions.shape[1]
-    gap = np.linalg.norm(positions[:, :, None, :] - positions[:, None, :, :], axis=-1)
-    reach = np.minimum(rho[:, None], rho[None, :])
-    np.fill_diagonal(reach, -1.0)
-    adjacency = (gap <= reach).astype(float)
-    np.einsum("bii->bi", gap)[:] = np.inf
+    gap2 = _squared_gaps(positions)
+    reach2 = np.minimum(rho[:, None], rho[None, :]) ** 2
+    np.fill_diagonal(reach2, -1.0)  # no self-links
+    linked = gap2 <= reach2
+    np.einsum("bii->bi", gap2)[:] = np.inf
+    packed = np.packbits(linked.reshape(len(linked), -1), axis=1)
+    rows = packed.view(np.dtype((np.void, packed.shape[1]))).ravel()  # one bytes key per frame
+    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+    adjacency = linked[first].astype(float)
     closure = adjacency + np.eye(count)
     for _ in range(max(1, int(np.ceil(np.log2(max(count - 1, 1)))))):
         closure = np.minimum(closure @ closure, 1.0)
-    components = np.sum(1.0 / closure.sum(axis=2), axis=1)
-    components = np.rint(components)
+    components = np.rint(np.sum(1.0 / closure.sum(axis=2), axis=1))
     lap = -adjacency
     np.einsum("bii->bi", lap)[:] = adjacency.sum(axis=2)
-    second = np.linalg.eigvalsh(lap)[:, 1] if count >= 2 else np.zeros(len(positions))
+    second = np.linalg.eigvalsh(lap)[:, 1]
     lam = np.where(components == 1, np.maximum(second, 0.0), 0.0)
-    return lam, components, gap.min(axis=(1, 2))
+    inverse = inverse.reshape(-1)
+    return lam[inverse], components[inverse], np.sqrt(gap2.min(axis=(1, 2)))
+
+
+def _squared_gaps(positions: np.ndarray) -> np.ndarray:
+    """``|x_i - x_j|^2`` (m^2) for a stack (B, N, 3) of frames, shape (B, N, N)."""
+    gap2 = np.zeros((positions.shape[0], positions.shape[1], positions.shape[1]))
+    for coordinate in np.ascontiguousarray(positions.transpose(2, 0, 1)):
+        step = coordinate[:, :, None] - coordinate[:, None, :]
+        step *= step
+        gap2 += step
+    return gap2
+
+
+def stored_metrics(result: Any) -> dict[str, np.ndarray] | None:
+    """The metric arrays a result holds (a ``swarm_metrics`` dict, or one attribute per name of
+    :data:`METRIC_NAMES`), or None when it holds none."""
+    stored = getattr(result, "swarm_metrics", None)
+    if isinstance(stored, dict) and all(name in stored for name in METRIC_NAMES):
+        return {name: np.asarray(stored[name]) for name in METRIC_NAMES}
+    if all(isinstance(getattr(result, name, None), np.ndarray) for name in METRIC_NAMES):
+        return {name: getattr(result, name) for name in METRIC_NAMES}
+    return None
+
+
+def result_metrics(result: Any, frames: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The metrics of a :class:`~swarmnav.result.SimulationResult` at ``frames`` (indices;
+    all by default), each of shape (len(frames),): the stored ones (:func:`stored_metrics`)
+    when the result holds them, else computed with :func:`frame_metrics`."""
+    chosen = slice(None) if frames is None else np.asarray(frames)
+    stored = stored_metrics(result)
+    if stored is not None:
+        return {name: values[chosen] for name, values in stored.items()}
+    rho = np.array([np.inf] + [f.sensing_radius for f in result.scenario.followers])
+    return frame_metrics(
+        result.times[chosen], result.positions[chosen], rho, result.targets, result.t_select
+    )

@@ -32,10 +32,17 @@ from .runio import atomic_path
 FORMATS = ("png", "svg", "pdf")
 _FIGSIZE = (7.5, 4.0)
 _LEGEND_MAX = 10  # up to this many followers: tab10 colours and a legend; beyond: a colour bar
+LINES_MAX = 50
+"""Above this many followers, the indicator figures draw a summary band (median, 5-95 %
+range and the envelope of the extremes) instead of one line per follower, and the
+trajectory figure draws :data:`LINES_MAX` followers (evenly spread by number) plus every
+start point."""
 
 
-def _colors(n: int) -> list[tuple[float, float, float, float]]:
-    """One RGBA colour per follower ``1..n`` (index 0 is follower 1)."""
+def follower_colors(n: int) -> list[tuple[float, float, float, float]]:
+    """One RGBA colour per follower ``1..n`` (index 0 is follower 1): tab10 up to 10
+    followers, viridis over the follower number beyond. Every figure, the viewer and the
+    animations use these."""
     if n <= _LEGEND_MAX:
         cmap = colormaps["tab10"]
         return [cmap(i) for i in range(n)]
@@ -52,8 +59,9 @@ def _axes(ax: Axes | None, projection: str | None = None) -> tuple[Figure, Axes]
 
 
 def _key(fig: Figure, ax: Axes, n: int) -> None:
-    """A legend outside the axes for ``n <= 10`` followers, else a colour bar 'follower'."""
-    if n <= _LEGEND_MAX:
+    """A legend outside the axes for ``n <= 10`` followers, else a colour bar 'follower'
+    (no colour bar on indicator figures drawn as a summary band)."""
+    if n <= _LEGEND_MAX or (n > LINES_MAX and ax.name != "3d"):
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
         return
     mappable = ScalarMappable(Normalize(1, n), colormaps["viridis"])
@@ -69,12 +77,44 @@ def _key(fig: Figure, ax: Axes, n: int) -> None:
 def _follower_lines(
     result: SimulationResult, values: np.ndarray, ax: Axes, **style: object
 ) -> None:
-    """Plot ``values[:, i]`` against time for every follower ``i``, labelled ``follower i``."""
-    for i, color in enumerate(_colors(result.scenario.n), start=1):
-        ax.plot(result.times, values[:, i], color=color, lw=1.0, label=f"follower {i}", **style)
+    """Plot ``values[:, i]`` against time for every follower ``i``, labelled ``follower i``
+    (or, above :data:`LINES_MAX` followers, a summary band over followers)."""
+    if result.scenario.n > LINES_MAX:
+        _summary_band(result.times, values[:, 1:], ax, **style)
+    else:
+        for i, color in enumerate(follower_colors(result.scenario.n), start=1):
+            ax.plot(result.times, values[:, i], color=color, lw=1.0, label=f"follower {i}", **style)
     ax.set_xlabel("t [s]")
     ax.set_xlim(result.times[0], result.times[-1])
     ax.grid(alpha=0.3)
+
+
+def _summary_band(times: np.ndarray, values: np.ndarray, ax: Axes, **style: object) -> None:
+    """Median, 5-95 % band and min/max envelope over followers (``values`` (F, n)) per frame.
+
+    Frames where no follower has a value (NaN) are left blank.
+    """
+    some = np.any(np.isfinite(values), axis=1)
+    stats = np.full((5, len(times)), np.nan)
+    if some.any():
+        stats[:, some] = np.nanpercentile(values[some], [0, 5, 50, 95, 100], axis=1)
+    low, p5, median, p95, high = stats
+    step = "pre" if style.get("drawstyle") == "steps-pre" else None
+    ax.fill_between(
+        times,
+        low,
+        high,
+        color="tab:blue",
+        alpha=0.15,
+        lw=0,
+        step=step,
+        label="min-max over followers",
+    )
+    ax.fill_between(
+        times, p5, p95, color="tab:blue", alpha=0.35, lw=0, step=step, label="5-95 % of followers"
+    )
+    ax.plot(times, median, color="tab:blue", lw=1.2, label="median", **style)
+    ax.plot(times, high, color="tab:red", lw=0.8, label="max", **style)
 
 
 def _ratio_plot(
@@ -102,15 +142,19 @@ def plot_trajectories(result: SimulationResult, ax: Axes | None = None) -> Figur
     """Fig. 5(a): 3D trajectories (m) of every agent.
 
     The leader is a thick black line, followers use their colours; every start point is a
-    circle. ``ax``, when given, must be a 3D axes. Axis scales are equal unless one extent is
-    under a quarter of the largest (then that axis is stretched, so flat paths stay readable).
+    circle. Above :data:`LINES_MAX` followers only an evenly spread subset is drawn as lines.
+    ``ax``, when given, must be a 3D axes. Axis scales are equal unless one extent is under a
+    quarter of the largest (then that axis is stretched, so flat paths stay readable).
     """
     fig, ax = _axes(ax, projection="3d")
     p = result.positions
-    for i, color in enumerate(_colors(result.scenario.n), start=1):
-        ax.plot(*p[:, i].T, color=color, lw=1.0, label=f"follower {i}")
+    colors = follower_colors(result.scenario.n)
+    for i in drawn_followers(result.scenario.n):
+        ax.plot(*p[:, i].T, color=colors[i - 1], lw=1.0, label=f"follower {i}")
     ax.plot(*p[:, 0].T, color="black", lw=2.5, label="leader")
-    ax.scatter(*p[0, 1:].T, c=_colors(result.scenario.n), s=18, depthshade=False)
+    ax.scatter(
+        *p[0, 1:].T, c=colors, s=18 if result.scenario.n <= LINES_MAX else 4, depthshade=False
+    )
     ax.scatter(*p[0, 0], color="black", s=30, depthshade=False)
     ax.scatter([], [], [], facecolor="none", edgecolor="gray", label="start")
     _equalish(ax, p.reshape(-1, 3))
@@ -120,6 +164,13 @@ def plot_trajectories(result: SimulationResult, ax: Axes | None = None) -> Figur
     ax.set_title("Trajectories")
     _key(fig, ax, result.scenario.n)
     return fig
+
+
+def drawn_followers(n: int) -> np.ndarray:
+    """Follower numbers drawn as trajectory lines: all, or :data:`LINES_MAX` evenly spread."""
+    if n <= LINES_MAX:
+        return np.arange(1, n + 1)
+    return np.unique(np.linspace(1, n, LINES_MAX).round().astype(int))
 
 
 def _equalish(ax: Axes, points: np.ndarray) -> None:
@@ -200,6 +251,68 @@ def plot_theta(result: SimulationResult, ax: Axes | None = None) -> Figure:
     return fig
 
 
+def plot_swarm_metrics(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Swarm metrics against time (s): four stacked panels sharing the time axis.
+
+    Algebraic connectivity ``lambda_2`` of the mutual sensing graph (dimensionless; 0 when
+    disconnected), the number of its connected components, the depth of the target tree
+    (links) and the smallest distance between any two agents (m; the smallest ``min_radius``
+    ``rho'''`` of the followers is dashed for scale). Frames where the mutual sensing graph is
+    split are shaded red. See :mod:`swarmnav.metrics`. ``ax``, when given, is replaced by the
+    four panels in its place in the figure.
+    """
+    from .metrics import METRIC_LABELS, METRIC_NAMES, result_metrics
+
+    if ax is None:
+        fig = Figure(figsize=(7.5, 7.5), layout="constrained")
+        grid = fig.add_gridspec(len(METRIC_NAMES), 1)
+    else:
+        fig, grid = ax.figure, ax.get_subplotspec().subgridspec(len(METRIC_NAMES), 1)
+        ax.remove()
+    values = result_metrics(result)
+    split = values["components"] > 1
+    panels = []
+    for row, name in enumerate(METRIC_NAMES):
+        panel = fig.add_subplot(grid[row], sharex=panels[0] if panels else None)
+        panels.append(panel)
+        panel.plot(result.times, values[name], color="tab:blue", lw=1.2, drawstyle="steps-post")
+        title, label = METRIC_LABELS[name]
+        panel.set_title(title, fontsize="small", loc="left")
+        panel.set_ylabel(label)
+        panel.grid(alpha=0.3)
+        if split.any():
+            _shade(panel, result.times, split)
+        if name in ("components", "tree_depth"):
+            panel.yaxis.set_major_locator(MaxNLocator(integer=True))
+        panel.set_ylim(bottom=0.0, top=max(1.0, 1.1 * float(np.nanmax(values[name]))))
+        panel.tick_params(labelbottom=row == len(METRIC_NAMES) - 1)
+    smallest = min(f.min_radius for f in result.scenario.followers)
+    panels[-1].axhline(
+        smallest, color="black", ls="--", lw=1.0, label=rf"smallest $\rho'''$ = {smallest:g} m"
+    )
+    panels[-1].legend(loc="upper right", fontsize="small")
+    panels[-1].set_xlabel("t [s]")
+    panels[0].set_xlim(result.times[0], result.times[-1])
+    fig.suptitle("Swarm metrics")
+    return fig
+
+
+def _shade(ax: Axes, times: np.ndarray, where: np.ndarray) -> None:
+    """Shade the frames where ``where`` holds (each until the next frame) in light red."""
+    ax.fill_between(
+        times,
+        0,
+        1,
+        where=where,
+        step="post",
+        color="tab:red",
+        alpha=0.15,
+        lw=0,
+        transform=ax.get_xaxis_transform(),
+        label="sensing graph split",
+    )
+
+
 PlotFunction = Callable[[SimulationResult, Axes | None], Figure]
 
 FIGURES: dict[str, PlotFunction] = {
@@ -208,14 +321,31 @@ FIGURES: dict[str, PlotFunction] = {
     "speed_ratio": plot_speed_ratio,
     "accel_ratio": plot_accel_ratio,
     "theta": plot_theta,
+    "swarm_metrics": plot_swarm_metrics,
 }
-"""Figure name -> plotting function, in the paper's order (Fig. 5(a) to 5(e))."""
+"""Figure name -> plotting function: the paper's Fig. 5(a) to 5(e), then the swarm metrics."""
+
+FILE_STEMS = {
+    "trajectories": "fig5a_trajectories",
+    "distance_ratio": "fig5b_distance_ratio",
+    "speed_ratio": "fig5c_speed_ratio",
+    "accel_ratio": "fig5d_accel_ratio",
+    "theta": "fig5e_theta",
+    "swarm_metrics": "fig6_swarm_metrics",
+}
+"""Figure name -> file name without extension."""
+
+
+def plot_all(result: SimulationResult) -> dict[str, Figure]:
+    """Every figure of :data:`FIGURES`, by name (what ``SimulationResult.plot()`` returns)."""
+    return {name: plot(result, None) for name, plot in FIGURES.items()}
 
 
 def write_figures(
     result: SimulationResult, out_dir: str | os.PathLike[str], fmt: str = "png", dpi: int = 150
 ) -> list[Path]:
-    """Write every figure of :data:`FIGURES` into ``out_dir`` as ``fig5<letter>_<name>.<fmt>``.
+    """Write every figure of :data:`FIGURES` into ``out_dir`` as ``<stem>.<fmt>``
+    (:data:`FILE_STEMS`: ``fig5a_trajectories`` ... ``fig6_swarm_metrics``).
 
     ``fmt`` is ``png``, ``svg`` or ``pdf``; ``dpi`` applies to raster output. ``out_dir`` is
     created if missing. Each file is written under a temporary name in ``out_dir`` and then
@@ -227,8 +357,8 @@ def write_figures(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for letter, (name, plot) in zip("abcde", FIGURES.items(), strict=True):
-        path = out / f"fig5{letter}_{name}.{fmt}"
+    for name, plot in FIGURES.items():
+        path = out / f"{FILE_STEMS[name]}.{fmt}"
         fig = plot(result, None)
         try:
             _save_atomically(fig, path, fmt, dpi)

@@ -80,6 +80,19 @@ class SimulationResult:
         """The machine-readable report (what ``report.json`` holds)."""
         return build_report(self)
 
+    def plot(self) -> dict[str, Any]:
+        """Every figure (:data:`swarmnav.plots.FIGURES`), as matplotlib Figures by name."""
+        from .plots import plot_all
+
+        return plot_all(self)
+
+    def to_dataframe(self) -> Any:
+        """One row per agent per recorded frame, as a pandas DataFrame
+        (:func:`swarmnav.tables.to_dataframe` lists the columns)."""
+        from .tables import to_dataframe
+
+        return to_dataframe(self)
+
 
 def build_report(result: SimulationResult) -> dict[str, Any]:
     """The report dict of ``result``; every value is JSON-serialisable."""
