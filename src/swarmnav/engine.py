@@ -13,6 +13,8 @@ import numpy as np
 from . import loop
 from .framestore import FrameSink, MemoryFrames
 from .kernels import NO_TARGET
+from .metrics import METRIC_NAMES, frame_metrics
+from .model import RHO
 from .result import SimulationResult, Violation
 from .scenario import Scenario
 
@@ -129,7 +131,8 @@ def simulate(
     threaded = use_threads(scenario.n) if parallel is None else parallel
     scratch = _scratch(len(table))
     sink = MemoryFrames() if frames_to is None else frames_to
-    begin, chunk = 0, 1000
+    metrics: list[dict[str, np.ndarray]] = []
+    begin, chunk, recorded = 0, 1000, 0
     while begin <= total:
         end = min(total + 1, begin + chunk)
         frames = _frame_buffers(
@@ -137,12 +140,35 @@ def simulate(
         )
         tick = time.perf_counter()
         _advance(scenario, table, state, frames, scratch, begin, end, threaded)
+        metrics.append(chunk_metrics(scenario, state, frames, recorded))
+        recorded += len(frames[0])
         sink.append(frames)
         chunk = _next_chunk(chunk, end - begin, time.perf_counter() - tick)
         begin = end
         if progress is not None:
             progress(min(begin, total), total)
-    return assemble_result(scenario, state, sink.frames(), time.perf_counter() - started)
+    joined = {name: np.concatenate([m[name] for m in metrics]) for name in METRIC_NAMES}
+    return assemble_result(
+        scenario, state, {**sink.frames(), **joined}, time.perf_counter() - started
+    )
+
+
+def chunk_metrics(
+    scenario: Scenario, state: EngineState, frames: tuple[np.ndarray, ...], first: int
+) -> dict[str, np.ndarray]:
+    """Swarm metrics of a chunk of frames (``first`` is the index of its first frame in the
+    run), NaN except every ``scenario.metrics_period``-th frame. Targets are those held at
+    the end of the chunk, which at each frame's time are the ones held then."""
+    times, positions = frames[0], frames[1]
+    out = {name: np.full(len(times), np.nan) for name in METRIC_NAMES}
+    period = scenario.metrics_period
+    chosen = [k for k in range(len(times)) if period and (first + k) % period == 0]
+    if chosen:
+        rho = scenario.table[:, RHO].copy()
+        values = frame_metrics(times[chosen], positions[chosen], rho, state.target, state.t_select)
+        for name in METRIC_NAMES:
+            out[name][chosen] = values[name]
+    return out
 
 
 def _advance(

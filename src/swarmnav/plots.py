@@ -270,18 +270,21 @@ def plot_swarm_metrics(result: SimulationResult, ax: Axes | None = None) -> Figu
         fig, grid = ax.figure, ax.get_subplotspec().subgridspec(len(METRIC_NAMES), 1)
         ax.remove()
     values = result_metrics(result)
+    evaluated = np.isfinite(values["components"])  # large swarms: every few frames only
+    times = np.asarray(result.times)[evaluated]
+    values = {name: v[evaluated] for name, v in values.items()}
     split = values["components"] > 1
     panels = []
     for row, name in enumerate(METRIC_NAMES):
         panel = fig.add_subplot(grid[row], sharex=panels[0] if panels else None)
         panels.append(panel)
-        panel.plot(result.times, values[name], color="tab:blue", lw=1.2, drawstyle="steps-post")
+        panel.plot(times, values[name], color="tab:blue", lw=1.2, drawstyle="steps-post")
         title, label = METRIC_LABELS[name]
         panel.set_title(title, fontsize="small", loc="left")
         panel.set_ylabel(label)
         panel.grid(alpha=0.3)
         if split.any():
-            _shade(panel, result.times, split)
+            _shade(panel, times, split)
         if name in ("components", "tree_depth"):
             panel.yaxis.set_major_locator(MaxNLocator(integer=True))
         panel.set_ylim(bottom=0.0, top=max(1.0, 1.1 * float(np.nanmax(values[name]))))

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from .engine import EngineState, assemble_result
+from .engine import EngineState, assemble_result, chunk_metrics
 from .framestore import FRAME_FIELDS
 from .kernels import VIOLATION_TOLERANCE
 from .law import law_terms
@@ -78,7 +78,9 @@ def simulate_reference(
             state.pos = state.pos + scenario.dt * u
             state.vel = u
     recorded = {name: np.array([f[k] for f in frames]) for k, name in enumerate(FRAME_FIELDS)}
-    return assemble_result(scenario, state, recorded, time.perf_counter() - started)
+    chunk = tuple(recorded[name] for name in FRAME_FIELDS)
+    metrics = chunk_metrics(scenario, state, chunk, 0)
+    return assemble_result(scenario, state, {**recorded, **metrics}, time.perf_counter() - started)
 
 
 def _select_targets(

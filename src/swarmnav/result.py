@@ -39,6 +39,12 @@ class SimulationResult:
     never), ``max_distance_ratio`` (max ``r/rho``), ``min_distance`` (min ``r``, m),
     ``max_speed_ratio`` (max ``|u|/U_leader``), ``max_accel_ratio`` (max ``|du/dt|/A``),
     and ``violations``: the first :class:`Violation` of each guarantee, or None.
+
+    Swarm metrics (see :mod:`swarmnav.metrics`), shape (F,), NaN at frames where they were not
+    evaluated (every ``scenario.metrics_period`` frames): ``algebraic_connectivity`` (second
+    smallest Laplacian eigenvalue of the mutual sensing graph), ``components`` (its connected
+    components), ``tree_depth`` (of the target tree) and ``min_pair_distance`` (m, between any
+    two agents).
     """
 
     __eq__ = dataclass_equal
@@ -57,6 +63,10 @@ class SimulationResult:
     max_speed_ratio: np.ndarray
     max_accel_ratio: np.ndarray
     violations: dict[str, Violation | None]
+    algebraic_connectivity: np.ndarray | None = None
+    components: np.ndarray | None = None
+    tree_depth: np.ndarray | None = None
+    min_pair_distance: np.ndarray | None = None
     wall_time: float = field(default=0.0, compare=False)
 
     @property
@@ -116,6 +126,7 @@ def build_report(result: SimulationResult) -> dict[str, Any]:
         "first_disconnection_time": None if connectivity is None else connectivity.time,
         "all_followers_selected": bool(np.all(result.targets[1:] >= 0)),
         "guarantees": {name: _guarantee(result, name) for name in GUARANTEES},
+        "metrics": _metrics_entry(result),
         "followers": [_follower_entry(result, i) for i in range(1, sc.n + 1)],
         "wall_time_s": result.wall_time,
     }
@@ -160,6 +171,26 @@ def _violation_entry(result: SimulationResult, name: str) -> dict[str, Any]:
     elif name in ("speed", "acceleration"):
         entry["ratio"] = v.value
     return entry
+
+
+def _metrics_entry(result: SimulationResult) -> dict[str, Any] | None:
+    """Extremes of the swarm metrics over the frames where they were evaluated."""
+    if result.min_pair_distance is None:
+        return None
+    evaluated = np.isfinite(np.asarray(result.min_pair_distance))
+    if not evaluated.any():
+        return None
+    gaps = np.asarray(result.min_pair_distance)
+    closest = int(np.nanargmin(gaps))
+    return {
+        "frames_evaluated": int(evaluated.sum()),
+        "every_frames": result.scenario.metrics_period,
+        "min_algebraic_connectivity": float(np.nanmin(result.algebraic_connectivity)),
+        "max_components": int(np.nanmax(result.components)),
+        "max_tree_depth": int(np.nanmax(result.tree_depth)),
+        "min_pair_distance": float(gaps[closest]),
+        "min_pair_distance_time": float(result.times[closest]),
+    }
 
 
 def _follower_entry(result: SimulationResult, i: int) -> dict[str, Any]:

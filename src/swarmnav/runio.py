@@ -21,6 +21,7 @@ import numpy as np
 from .errors import RunError
 from .framestore import FRAME_FIELDS
 from .leader import LeaderPath
+from .metrics import METRIC_NAMES
 from .model import A_IN, A_OUT, INNER, MIN, OUTER, PARAMETER_NAMES, RHO, Follower, L, V
 from .result import SimulationResult, Violation
 from .scenario import Scenario
@@ -79,6 +80,7 @@ def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
         "seed": np.int64(sc.seed),
         "record_every": np.int64(sc.record_every),
         "graph_every": np.int64(sc.graph_every or 0),
+        "metrics_every": np.int64(-1 if sc.metrics_every is None else sc.metrics_every),
         "allow_unsafe": np.bool_(sc.allow_unsafe),
         "placement_generated": np.bool_(sc.placement_generated),
         "source": np.array(sc.source),
@@ -90,6 +92,11 @@ def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
         "violation_names": np.array(list(result.violations)),
         "violations": np.array([_violation_row(v) for v in result.violations.values()]),
         "wall_time": np.float64(result.wall_time),
+        **{
+            name: np.asarray(getattr(result, name))
+            for name in METRIC_NAMES
+            if getattr(result, name) is not None
+        },
     }
 
 
@@ -113,6 +120,7 @@ def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
         seed=int(data["seed"]),
         record_every=int(data["record_every"]),
         graph_every=int(data["graph_every"]) or None,
+        metrics_every=_optional_count(data.get("metrics_every")),
         allow_unsafe=bool(data["allow_unsafe"]),
         source=str(data["source"]),
         description=str(data["description"]),
@@ -139,6 +147,7 @@ def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
         max_speed_ratio=data["max_speed_ratio"],
         max_accel_ratio=data["max_accel_ratio"],
         violations=violations,
+        **{name: np.asarray(data[name]) for name in METRIC_NAMES if name in data},
         wall_time=float(data["wall_time"]),
     )
 
@@ -235,6 +244,10 @@ def load_run(run_dir: str | Path) -> SimulationResult:
     except (OSError, KeyError, ValueError) as error:
         raise RunError(str(folder), f"not a swarmnav run ({error})") from None
     raise RunError(str(run_dir), f"no trajectory.npz or trajectory.h5 in this folder ({folder})")
+
+
+def _optional_count(value: Any) -> int | None:
+    return None if value is None or int(value) < 0 else int(value)
 
 
 def _h5_value(dataset: Any) -> np.ndarray:

@@ -28,6 +28,8 @@ from .placement import assumption1_problems, generate_placement
 from .swarmfile import read_swarm
 from .swarms import random_followers
 
+SMALL_SWARM = 48
+"""Swarms up to this many followers get their metrics at every recorded frame by default."""
 SPEED_TOLERANCE = 1e-9
 """Relative slack allowed above the leader bound (so a bound typed in full is accepted)."""
 
@@ -49,6 +51,7 @@ class SimulationTable(_Strict):
     seed: Annotated[int, Field(ge=0)] = 0
     record_every: PositiveInt = 100
     graph_every: PositiveInt | None = None
+    metrics_every: Annotated[int, Field(ge=0)] | None = None
     allow_unsafe: bool = False
 
 
@@ -130,6 +133,7 @@ class Scenario:
     seed: int = 0
     record_every: int = 100
     graph_every: int | None = None
+    metrics_every: int | None = None
     allow_unsafe: bool = False
     source: str = "<scenario>"
     description: str = ""
@@ -160,6 +164,20 @@ class Scenario:
     def leader_speed(self) -> float:
         """The leader's top speed (m/s)."""
         return self.leader.max_speed
+
+    @property
+    def metrics_period(self) -> int:
+        """Recorded frames between evaluations of the swarm metrics (0: never).
+
+        ``metrics_every`` if given; else every frame for small swarms, and for large ones a
+        period that keeps the metrics' cost (O(n log n) per evaluation) near a tenth of the
+        simulation's (O(n) per step): ``ceil(4000 / record_every)`` frames.
+        """
+        if self.metrics_every is not None:
+            return self.metrics_every
+        if self.n <= SMALL_SWARM:
+            return 1
+        return max(1, math.ceil(4000 / self.record_every))
 
     @property
     def unsafe(self) -> bool:
@@ -261,6 +279,7 @@ def scenario_from_dict(
         seed=spec.simulation.seed,
         record_every=spec.simulation.record_every,
         graph_every=spec.simulation.graph_every,
+        metrics_every=spec.simulation.metrics_every,
         allow_unsafe=allow_unsafe,
         source=source,
         description=spec.description or "",

@@ -87,10 +87,10 @@ def _metrics(report: dict[str, Any]) -> dict[str, Any]:
     metrics = report.get("metrics")
     if not isinstance(metrics, dict):
         return {}
-    return {
-        f"metrics.{name}": value
+    return {  # as floats, so a failed run's missing values (NaN) keep the column's type
+        f"metrics.{name}": _float(value)
         for name, value in metrics.items()
-        if isinstance(value, (int, float, bool)) or value is None
+        if (isinstance(value, (int, float)) and not isinstance(value, bool)) or value is None
     }
 
 
