@@ -318,11 +318,12 @@ def _record(
         window_accel2[i] = 0.0
 
 
-def _compiled(function, parallel: bool, **names):
+def _compiled(function, parallel: bool, suffix: str = "", **names):
     """``function`` compiled serial or threaded, with global ``names`` rebound (so one
-    driver calls either set of kernels). Each variant gets its own name, so Numba's on-disk
-    cache (keyed by name and signature, not by flags) keeps them apart."""
-    suffix = "parallel" if parallel else "serial"
+    driver calls either set of kernels). Each variant gets its own name (``suffix``, by
+    default from ``parallel``), so Numba's on-disk cache, keyed by name and signature and
+    not by flags or globals, keeps them apart."""
+    suffix = suffix or ("parallel" if parallel else "serial")
     variant = types.FunctionType(
         function.__code__, {**function.__globals__, **names}, f"{function.__name__}_{suffix}"
     )
@@ -454,6 +455,10 @@ advance_serial = _compiled(
     _advance, parallel=False, follower_step=follower_step_serial, record=record_serial
 )
 advance_parallel = _compiled(
-    _advance, parallel=False, follower_step=follower_step_parallel, record=record_parallel
+    _advance,
+    parallel=False,
+    suffix="threaded",
+    follower_step=follower_step_parallel,
+    record=record_parallel,
 )
 """The time loop with the serial or the threaded kernels; only the one used is compiled."""
