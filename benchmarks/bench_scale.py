@@ -5,7 +5,8 @@
 For each size, a random heterogeneous swarm (``swarmnav.random_followers``) placed by
 ``placement_tree`` starts in steady state (every follower already following the agent it was
 placed next to) and the leader turns sharply; the run is timed with the serial engine on one
-thread and the threaded engine on two. Agent-steps count followers with a target only (here
+thread and the threaded engine on two, without the swarm metrics (they are timed by
+bench_engine.py on the paper run). Agent-steps count followers with a target only (here
 all). At 10 and 1,000 followers the plain NumPy reference runs the same scenario, and the
 ratio compares time per step. Cold compilation (an empty Numba cache) and a cached start
 (import, load a scenario, first step) are timed in fresh processes, and the peak memory of a
@@ -45,8 +46,9 @@ def steady_scenario(n: int, steps: int, dt: float = 0.001) -> tuple[sn.Scenario,
     turns = [(duration * f, d) for f, d in [(0.3, [1, 0, 0]), (0.6, [-1, 0, 0]), (1.0, [0, 0, 1])]]
     leader = sn.from_segments(positions[0], bound, turns)
     scenario = sn.Scenario(
-        followers, positions, leader, dt=dt, duration=duration, seed=1, record_every=1000
-    )
+        followers, positions, leader, dt=dt, duration=duration, seed=1, record_every=1000,
+        metrics_every=0,
+    )  # fmt: skip
     return scenario, parents
 
 

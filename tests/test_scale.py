@@ -96,3 +96,25 @@ def test_results_are_bitwise_identical_whatever_the_number_of_threads(restore_th
     for other in runs[1:]:
         assert other == runs[0]
     assert np.count_nonzero(runs[0].targets >= 0) > 10
+
+
+def test_grid_connectivity_check_agrees_with_all_pairs():
+    from swarmnav.reference import _connected
+
+    rng = np.random.default_rng(11)
+    n = 300
+    answers = []
+    for seed in range(12):
+        followers = sn.random_followers(n, seed=seed)
+        table = parameter_table(followers)
+        inv_cell = 1.0 / table[1:, 0].max()
+        visited = np.zeros(n + 1, dtype=np.bool_)
+        queue = np.zeros(n + 1, dtype=np.int64)
+        spread = rng.uniform(8, 30)
+        pos = rng.uniform(-spread, spread, size=(n + 1, 3))
+        answer = loop.leader_semi_connected_grid(table, pos, inv_cell, visited, queue)
+        assert answer == _connected(table, pos), seed
+        answers.append(answer)
+        placed = sn.generate_placement(followers, seed=seed)
+        assert loop.leader_semi_connected_grid(table, placed, inv_cell, visited, queue)
+    assert True in answers and False in answers, "both outcomes should be exercised"

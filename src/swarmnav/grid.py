@@ -2,7 +2,8 @@
 
 Agents are hashed by their cell ``floor(x / cell)``; a query visits the 27 cells around a point,
 so it sees every agent within ``cell`` of it (and some farther ones, which callers filter by
-distance). Building is O(m) for m agents; storage is compressed rows (``starts``, ``items``).
+distance; and, where cells share a bucket, some twice). Building is O(m) for m agents; storage
+is compressed rows (``starts``, ``items``).
 """
 
 from __future__ import annotations
@@ -60,22 +61,14 @@ def build(pos, members, inv_cell):
     return starts, items, mask
 
 
-@njit(cache=True)
-def neighbour_buckets(x, y, z, inv_cell, mask, out):
-    """The distinct buckets of the 27 cells around ``(x, y, z)`` into ``out`` (length 27);
-    returns how many."""
-    cx, cy, cz = cell_index(x, inv_cell), cell_index(y, inv_cell), cell_index(z, inv_cell)
-    count = 0
-    for dx in range(-1, 2):
-        for dy in range(-1, 2):
-            for dz in range(-1, 2):
-                b = bucket(cx + dx, cy + dy, cz + dz, mask)
-                seen = False
-                for k in range(count):
-                    if out[k] == b:
-                        seen = True
-                        break
-                if not seen:
-                    out[count] = b
-                    count += 1
-    return count
+@njit(cache=True, inline="always")
+def cell_of(x, y, z, inv_cell):
+    """Integer cell ``(cx, cy, cz)`` of the point ``(x, y, z)`` (m)."""
+    return cell_index(x, inv_cell), cell_index(y, inv_cell), cell_index(z, inv_cell)
+
+
+@njit(cache=True, inline="always")
+def neighbour_bucket(cx, cy, cz, q, mask):
+    """Bucket of the ``q``-th (0..26) of the 27 cells around cell ``(cx, cy, cz)``. Two
+    cells may share a bucket, so a query can meet an agent twice; callers allow for it."""
+    return bucket(cx + q // 9 - 1, cy + (q // 3) % 3 - 1, cz + q % 3 - 1, mask)

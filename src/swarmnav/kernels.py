@@ -3,8 +3,8 @@
 These are plain functions on arrays, with no I/O; :mod:`swarmnav.engine` drives them. The same
 law and selection rule exist in plain Python in :mod:`swarmnav.law` and :mod:`swarmnav.targets`,
 the reference the tests hold these kernels to. The time loop is in :mod:`swarmnav.loop`;
-:func:`select_target` and :func:`leader_semi_connected` here are the all-pairs versions that
-the loop's grid-based selection and connectivity check are tested against.
+:func:`select_target` here is the all-pairs selection that the loop's grid-based one is tested
+against.
 
 Agents are rows of ``(n + 1, 3)`` arrays: row 0 is the leader, row ``i`` follower ``i``.
 """
@@ -37,7 +37,7 @@ def tie_key(seed, follower, candidate):
     return x ^ (x >> np.uint64(31))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def law(outer, inner, a, a_inner, band_gain, k, k_phi, sigma, dx, dy, dz, u_prime):
     """The control law for one follower; see :func:`swarmnav.law.law_terms` for the symbols.
 
@@ -159,28 +159,3 @@ def leader_velocity(until, velocity, t):
         if t < until[k]:
             return velocity[k, 0], velocity[k, 1], velocity[k, 2]
     return 0.0, 0.0, 0.0
-
-
-@njit(cache=True)
-def leader_semi_connected(table, pos, visited, queue):
-    """Whether every follower is reachable from the leader in the sensing graph (edge j -> i
-    when ``|x_j - x_i| <= rho_i``). ``visited`` and ``queue`` are work arrays of length n+1."""
-    n_agents = pos.shape[0]
-    visited[:] = False
-    visited[0] = True
-    queue[0] = 0
-    head, tail = 0, 1
-    while head < tail:
-        j = queue[head]
-        head += 1
-        for i in range(1, n_agents):
-            if visited[i]:
-                continue
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
-            dz = pos[j, 2] - pos[i, 2]
-            if dx * dx + dy * dy + dz * dz <= table[i, RHO] * table[i, RHO]:
-                visited[i] = True
-                queue[tail] = i
-                tail += 1
-    return tail == n_agents

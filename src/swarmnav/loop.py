@@ -73,11 +73,10 @@ def _crossings(table, prev_pos, pos, target, j, grid_arrays, inv_cell, gap, scra
     """
     starts, items, mask = grid_arrays
     earliest, best_j, best_key, touched, counts = scratch
-    buckets = np.empty(27, dtype=np.int64)
-    n_buckets = grid.neighbour_buckets(pos[j, 0], pos[j, 1], pos[j, 2], inv_cell, mask, buckets)
+    cx, cy, cz = grid.cell_of(pos[j, 0], pos[j, 1], pos[j, 2], inv_cell)
     crossed = False
-    for q in range(n_buckets):
-        b = buckets[q]
+    for q in range(27):
+        b = grid.neighbour_bucket(cx, cy, cz, q, mask)
         for k in range(starts[b], starts[b + 1]):
             i = items[k]
             if target[i] != NO_TARGET or i == j:
@@ -318,7 +317,7 @@ def _record(
         window_accel2[i] = 0.0
 
 
-def _compiled(function, parallel: bool, suffix: str = "", **names):
+def _compiled(function, parallel: bool, suffix: str = "", inline: str = "never", **names):
     """``function`` compiled serial or threaded, with global ``names`` rebound (so one
     driver calls either set of kernels). Each variant gets its own name (``suffix``, by
     default from ``parallel``), so Numba's on-disk cache, keyed by name and signature and
@@ -329,10 +328,12 @@ def _compiled(function, parallel: bool, suffix: str = "", **names):
     )
     variant.__qualname__ = f"{function.__qualname__}_{suffix}"
     variant.__doc__ = function.__doc__
-    return njit(cache=True, parallel=parallel)(variant)
+    if parallel:
+        return njit(cache=True, parallel=True, error_model="numpy")(variant)
+    return njit(cache=True, inline=inline, error_model="numpy")(variant)
 
 
-follower_step_serial = _compiled(_follower_step, parallel=False)
+follower_step_serial = _compiled(_follower_step, parallel=False, inline="always")
 follower_step_parallel = _compiled(_follower_step, parallel=True)
 record_serial = _compiled(_record, parallel=False)
 record_parallel = _compiled(_record, parallel=True)
@@ -344,7 +345,6 @@ def leader_semi_connected_grid(table, pos, inv_cell, visited, queue):
     ``j -> i`` when ``|x_j - x_i| <= rho_i``), by breadth-first search on a grid: O(n)."""
     members = np.arange(pos.shape[0])
     starts, items, mask = grid.build(pos, members, inv_cell)
-    buckets = np.empty(27, dtype=np.int64)
     visited[:] = False
     visited[0] = True
     queue[0] = 0
@@ -352,9 +352,9 @@ def leader_semi_connected_grid(table, pos, inv_cell, visited, queue):
     while head < tail:
         j = queue[head]
         head += 1
-        n_buckets = grid.neighbour_buckets(pos[j, 0], pos[j, 1], pos[j, 2], inv_cell, mask, buckets)
-        for q in range(n_buckets):
-            b = buckets[q]
+        cx, cy, cz = grid.cell_of(pos[j, 0], pos[j, 1], pos[j, 2], inv_cell)
+        for q in range(27):
+            b = grid.neighbour_bucket(cx, cy, cz, q, mask)
             for k in range(starts[b], starts[b + 1]):
                 i = items[k]
                 if visited[i] or i == 0:
@@ -386,7 +386,7 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     state_pos, state_prev_pos, state_vel, target, t_select, u_prime, traveled, gap = state
     until, leader_vel = leader
     bound, dt, seed, step_begin, step_end, total_steps, record_every, graph_every = settings
-    window_accel2 = monitors[4]
+    max_r_ratio, min_r, max_speed2, max_accel2, window_accel2 = monitors
     n_agents = state_pos.shape[0]
     cell = 0.0
     outer_max = 0.0
@@ -419,8 +419,10 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
         new_pos[0, 0] = pos[0, 0] + dt * lx
         new_pos[0, 1] = pos[0, 1] + dt * ly
         new_pos[0, 2] = pos[0, 2] + dt * lz
-        args = (table, pos, new_pos, vel, new_vel, target, u_prime, dt, bound, t, s)
-        loose = follower_step(*args, *monitors, first_time, first_value)
+        loose = follower_step(
+            table, pos, new_pos, vel, new_vel, target, u_prime, dt, bound, t, s,
+            max_r_ratio, min_r, max_speed2, max_accel2, window_accel2, first_time, first_value,
+        )  # fmt: skip
         is_frame = s % record_every == 0 or s == total_steps
         if (
             loose > 0

@@ -153,7 +153,6 @@ def _grow(table, leader, seed, tries, planar):
     _insert(pos, 0, inv_cell, size - 1, heads, after)
     active = np.zeros(n_agents, dtype=np.int64)
     n_active = 1
-    buckets = np.empty(27, dtype=np.int64)
     for i in range(1, n_agents):
         margin = 0.05 * (table[i, OUTER] - table[i, INNER])
         placed = False
@@ -170,7 +169,7 @@ def _grow(table, leader, seed, tries, planar):
                 pos[i, 0] = pos[parent, 0] + radius * gx / norm
                 pos[i, 1] = pos[parent, 1] + radius * gy / norm
                 pos[i, 2] = pos[parent, 2] + radius * gz / norm
-                if _fits(pos, i, exclusion, inv_cell, size - 1, heads, after, buckets):
+                if _fits(pos, i, exclusion, inv_cell, size - 1, heads, after):
                     placed = True
                     break
             if not placed:
@@ -198,12 +197,12 @@ def _insert(pos, i, inv_cell, mask, heads, after):
 
 
 @njit(cache=True)
-def _fits(pos, i, exclusion, inv_cell, mask, heads, after, buckets):
+def _fits(pos, i, exclusion, inv_cell, mask, heads, after):
     """Whether follower ``i`` at ``pos[i]`` has no agent in its inner sphere and sits in
     no placed follower's (both widened by the margin)."""
-    n_buckets = grid.neighbour_buckets(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell, mask, buckets)
-    for q in range(n_buckets):
-        j = heads[buckets[q]]
+    cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+    for q in range(27):
+        j = heads[grid.neighbour_bucket(cx, cy, cz, q, mask)]
         while j >= 0:
             dx = pos[i, 0] - pos[j, 0]
             dy = pos[i, 1] - pos[j, 1]
