@@ -49,3 +49,15 @@ def test_trajectory_arrays_have_consistent_shapes(result, tmp_path):
 def test_load_run_of_a_folder_without_a_run_names_it(tmp_path):
     with pytest.raises(sn.RunError, match=r"no trajectory\.npz"):
         sn.load_run(tmp_path)
+
+
+def test_thinned_result_keeps_every_per_frame_array_aligned(result):
+    from swarmnav.runio import thinned
+
+    frames = len(result.times)
+    half = thinned(result, max_frames=(frames + 1) // 2)
+    assert len(half.times) == (frames + 1) // 2
+    for name in ("positions", "distances", "min_pair_distance", "components"):
+        assert len(getattr(half, name)) == len(half.times), name
+    np.testing.assert_array_equal(half.positions, result.positions[::2])
+    np.testing.assert_array_equal(half.min_pair_distance, result.min_pair_distance[::2])

@@ -196,12 +196,16 @@ def thinned(result: SimulationResult, max_frames: int) -> SimulationResult:
     step = max(1, -(-len(result.times) // max_frames))
     if step == 1 and streamed_file(result) is None:
         return result
+    per_frame = [
+        *FRAME_FIELDS,
+        *(name for name in METRIC_NAMES if getattr(result, name) is not None),
+    ]
     return replace(
-        result, **{name: np.asarray(getattr(result, name)[::step]) for name in FRAME_FIELDS}
+        result, **{name: np.asarray(getattr(result, name)[::step]) for name in per_frame}
     )
 
 
-PLOT_MAX_FRAMES = 2000
+PLOT_MAX_FRAMES = 4000
 """Figures of streamed runs are drawn from at most about this many frames."""
 
 
