@@ -603,3 +603,22 @@ def test_empty_waypoints_no_traceback(bad: dict[str, Any]) -> None:
         assert not out.exists()
     else:
         assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["run"], "Missing argument"),
+        (["run", "paper"], "Missing option '--out'"),
+        (["frob"], "No such command"),
+        (["check", "paper", "--jsn"], "No such option"),
+    ],
+)
+def test_usage_errors_are_one_line_with_exit_2(args: list[str], expected: str) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "swarmnav", *args], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and expected in lines[0] and "--help" in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr

@@ -43,10 +43,24 @@ class BadInput(Exception):
     """Raised inside commands for input the user must fix (one line, exit 2)."""
 
 
+_USAGE_ERROR = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+"""The command-line parser's usage error (Typer bundles its own click)."""
+
+
 def main() -> None:
     """Entry point of the ``swarmnav`` script."""
     try:
-        app()
+        status = app(standalone_mode=False)
+    except _USAGE_ERROR as error:
+        if error.ctx is not None and type(error).__name__ == "NoArgsIsHelpError":
+            print(error.ctx.get_help())
+            raise SystemExit(0) from None
+        where = f"{error.ctx.command_path}: " if error.ctx is not None else ""
+        hint = f" (see {error.ctx.command_path} --help)" if error.ctx is not None else ""
+        _fail(" ".join(f"{where}{error.format_message()}{hint}".split()))
+    except typer.Abort:
+        print("swarmnav: interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
     except (SwarmnavError, BadInput) as error:
         _fail(str(error))
     except OSError as error:
@@ -54,6 +68,7 @@ def main() -> None:
     except KeyboardInterrupt:
         print("swarmnav: interrupted", file=sys.stderr)
         raise SystemExit(130) from None
+    raise SystemExit(status if isinstance(status, int) else 0)
 
 
 def _fail(message: str) -> None:
