@@ -233,12 +233,14 @@ def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
         + ("" if not sc.unsafe else " [red](above the bound: guarantees do not apply)[/]")
     )
     table = Table("follower", "h [m]", "V [m/s]", "a [1/s]", "a' [1/s]", "l")
-    for entry in summary["followers"]:
+    for entry in summary["followers"][:SUMMARY_ROWS]:
         table.add_row(
             str(entry["number"]),
             *(f"{entry[key]:.6g}" for key in ("h", "V", "a", "a_inner", "l")),
         )
     console.print(table)
+    if sc.n > SUMMARY_ROWS:
+        console.print(f"(first {SUMMARY_ROWS} of {sc.n} followers; all with --json)")
     problems = summary["assumption1"]["problems"]
     if not problems:
         origin = "generated from the seed" if sc.placement_generated else "given"

@@ -127,7 +127,10 @@ def build_report(result: SimulationResult) -> dict[str, Any]:
         "all_followers_selected": bool(np.all(result.targets[1:] >= 0)),
         "guarantees": {name: _guarantee(result, name) for name in GUARANTEES},
         "metrics": _metrics_entry(result),
-        "followers": [_follower_entry(result, i) for i in range(1, sc.n + 1)],
+        "followers": [
+            _follower_entry(result, i, detailed=sc.n <= DETAILED_FOLLOWERS)
+            for i in range(1, sc.n + 1)
+        ],
         "wall_time_s": result.wall_time,
     }
 
@@ -193,10 +196,14 @@ def _metrics_entry(result: SimulationResult) -> dict[str, Any] | None:
     }
 
 
-def _follower_entry(result: SimulationResult, i: int) -> dict[str, Any]:
+DETAILED_FOLLOWERS = 1000
+"""Up to this many followers, each report entry also repeats its parameters and gains."""
+
+
+def _follower_entry(result: SimulationResult, i: int, detailed: bool) -> dict[str, Any]:
     follower = result.scenario.followers[i - 1]
     target = int(result.targets[i])
-    return {
+    entry = {
         "number": i,
         "target": None if target < 0 else ("leader" if target == 0 else target),
         "t_select": _number(result.t_select[i]),
@@ -204,9 +211,11 @@ def _follower_entry(result: SimulationResult, i: int) -> dict[str, Any]:
         "min_distance": _number(result.min_distance[i]),
         "max_speed_ratio": float(result.max_speed_ratio[i]),
         "max_accel_ratio": float(result.max_accel_ratio[i]),
-        "parameters": {name: getattr(follower, name) for name in PARAMETER_NAMES},
-        "gains": vars(follower.gains),
     }
+    if detailed:
+        entry["parameters"] = {name: getattr(follower, name) for name in PARAMETER_NAMES}
+        entry["gains"] = vars(follower.gains)
+    return entry
 
 
 def _number(value: float) -> float | None:
