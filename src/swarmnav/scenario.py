@@ -11,7 +11,7 @@ import difflib
 import math
 import tomllib
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
@@ -138,7 +138,6 @@ class Scenario:
     source: str = "<scenario>"
     description: str = ""
     placement_generated: bool = False
-    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def n(self) -> int:
