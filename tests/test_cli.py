@@ -20,8 +20,10 @@ from typing import Any
 
 import numpy as np
 import pytest
+from paper_table import table_1_row
 
 import swarmnav
+from swarmnav.tomlout import dumps as to_toml
 
 COMMAND = [sys.executable, "-m", "swarmnav"]
 ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
@@ -51,82 +53,17 @@ BASE: dict[str, Any] = {
         ],
     },
     "followers": [
-        {
-            "sensing_radius": 9.0,
-            "outer_radius": 7.0,
-            "inner_radius": 4.0,
-            "min_radius": 2.0,
-            "max_speed": 0.6,
-            "max_accel": 2.0,
-            "k": 0.7,
-            "sigma": 1.0,
-            "position": [0.79, -0.83, 4.03],
-        },
-        {
-            "sensing_radius": 6.0,
-            "outer_radius": 4.0,
-            "inner_radius": 3.0,
-            "min_radius": 1.0,
-            "max_speed": 0.7,
-            "max_accel": 2.0,
-            "k": -0.9,
-            "sigma": -1.0,
-            "position": [0.77, 2.79, 2.03],
-        },
-        {
-            "sensing_radius": 8.0,
-            "outer_radius": 5.5,
-            "inner_radius": 4.0,
-            "min_radius": 1.5,
-            "max_speed": 0.8,
-            "max_accel": 1.5,
-            "k": 0.5,
-            "sigma": -1.0,
-            "position": [-3.92, 0.48, 2.18],
-        },
+        {**table_1_row(number), "position": position}
+        for number, position in (
+            (1, [0.79, -0.83, 4.03]),
+            (2, [0.77, 2.79, 2.03]),
+            (3, [-3.92, 0.48, 2.18]),
+        )
     ],
 }
 BOUND = 0.6
 
 _DELETE = object()
-
-
-def toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float) and math.isnan(value):
-        return "nan"
-    if isinstance(value, float) and math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    if isinstance(value, int | float):
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, list):
-        return "[" + ", ".join(toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + " }"
-    raise TypeError(value)
-
-
-def to_toml(data: dict[str, Any]) -> str:
-    """A minimal TOML writer for scenario dicts."""
-
-    def is_table_list(v: Any) -> bool:
-        return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
-
-    lines = [
-        f"{k} = {toml_value(v)}"
-        for k, v in data.items()
-        if not isinstance(v, dict) and not is_table_list(v)
-    ]
-    for key, value in data.items():
-        if isinstance(value, dict):
-            lines += ["", f"[{key}]"] + [f"{k} = {toml_value(v)}" for k, v in value.items()]
-        elif is_table_list(value):
-            for item in value:
-                lines += ["", f"[[{key}]]"] + [f"{k} = {toml_value(v)}" for k, v in item.items()]
-    return "\n".join(lines) + "\n"
 
 
 def scenario(*changes: tuple[tuple[Any, ...], Any]) -> dict[str, Any]:

@@ -8,6 +8,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
+from paper_table import TABLE_1
 
 from swarmnav.errors import ParameterError
 from swarmnav.model import (
@@ -21,18 +22,6 @@ from swarmnav.model import (
 )
 from swarmnav.model import L as L_COL
 from swarmnav.model import V as V_COL
-
-# Table 1 of the paper, column by column (seed file, "Table 1. Follower parameters").
-TABLE_1 = {
-    "sensing_radius": [9.0, 6.0, 8.0, 8.0, 7.0, 7.0, 8.0, 8.0, 7.0, 9.0],
-    "outer_radius": [7.0, 4.0, 5.5, 5.5, 5.0, 5.5, 6.0, 5.5, 5.0, 7.5],
-    "inner_radius": [4.0, 3.0, 4.0, 4.5, 3.0, 3.0, 4.0, 3.5, 3.0, 4.0],
-    "min_radius": [2.0, 1.0, 1.5, 2.0, 1.0, 1.5, 2.0, 1.0, 1.0, 2.5],
-    "max_speed": [0.6, 0.7, 0.8, 0.6, 0.7, 0.8, 0.6, 0.7, 0.8, 0.6],
-    "max_accel": [2.0, 2.0, 1.5, 1.5, 2.0, 2.5, 2.0, 1.5, 2.0, 2.5],
-    "k": [0.7, -0.9, 0.5, -0.3, 0.7, 0.1, -0.5, -0.9, 0.3, -0.7],
-    "sigma": [1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0, 1.0, 1.0, -1.0],
-}
 
 # sqrt(5) (2 + sqrt(3)) = 2.2360680 * 3.7320508 = 8.3451193
 C_V = 8.345119301206996

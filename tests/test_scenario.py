@@ -7,67 +7,25 @@ field (with the follower number) and the rule broken.
 from __future__ import annotations
 
 import copy
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from paper_table import TABLE_1, table_1_row
 
 import swarmnav
 from swarmnav import ScenarioError, assumption1_problems, generate_placement, parse_scenario
 from swarmnav.scenario import load_scenario, scenario_from_dict
+from swarmnav.tomlout import dumps as to_toml
 
 SOURCE = "swarm.toml"
 
 # Followers 1-3 of the paper's Table 1: V = 0.6, 0.692..., 0.670..., so U_leader = 0.6 m/s.
-FOLLOWER_PARAMETERS = [
-    {
-        "sensing_radius": 9.0,
-        "outer_radius": 7.0,
-        "inner_radius": 4.0,
-        "min_radius": 2.0,
-        "max_speed": 0.6,
-        "max_accel": 2.0,
-        "k": 0.7,
-        "sigma": 1.0,
-    },
-    {
-        "sensing_radius": 6.0,
-        "outer_radius": 4.0,
-        "inner_radius": 3.0,
-        "min_radius": 1.0,
-        "max_speed": 0.7,
-        "max_accel": 2.0,
-        "k": -0.9,
-        "sigma": -1.0,
-    },
-    {
-        "sensing_radius": 8.0,
-        "outer_radius": 5.5,
-        "inner_radius": 4.0,
-        "min_radius": 1.5,
-        "max_speed": 0.8,
-        "max_accel": 1.5,
-        "k": 0.5,
-        "sigma": -1.0,
-    },
-]
+FOLLOWER_PARAMETERS = [table_1_row(number) for number in (1, 2, 3)]
 FOLLOWERS = [swarmnav.Follower(**p) for p in FOLLOWER_PARAMETERS]
 BOUND = 0.6
-
-# Table 1 of the paper, one row per parameter, one column per follower.
-TABLE_1 = {
-    "sensing_radius": [9.0, 6.0, 8.0, 8.0, 7.0, 7.0, 8.0, 8.0, 7.0, 9.0],
-    "outer_radius": [7.0, 4.0, 5.5, 5.5, 5.0, 5.5, 6.0, 5.5, 5.0, 7.5],
-    "inner_radius": [4.0, 3.0, 4.0, 4.5, 3.0, 3.0, 4.0, 3.5, 3.0, 4.0],
-    "min_radius": [2.0, 1.0, 1.5, 2.0, 1.0, 1.5, 2.0, 1.0, 1.0, 2.5],
-    "max_speed": [0.6, 0.7, 0.8, 0.6, 0.7, 0.8, 0.6, 0.7, 0.8, 0.6],
-    "max_accel": [2.0, 2.0, 1.5, 1.5, 2.0, 2.5, 2.0, 1.5, 2.0, 2.5],
-    "k": [0.7, -0.9, 0.5, -0.3, 0.7, 0.1, -0.5, -0.9, 0.3, -0.7],
-    "sigma": [1, -1, -1, 1, -1, -1, -1, 1, 1, -1],
-}
 
 
 def rounded_placement(seed: int = 0) -> list[list[float]]:
@@ -95,46 +53,6 @@ def base_scenario(positions: bool = True) -> dict[str, Any]:
         },
         "followers": followers,
     }
-
-
-def toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, list):
-        return "[" + ", ".join(toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + " }"
-    raise TypeError(value)
-
-
-def to_toml(data: dict[str, Any]) -> str:
-    """A minimal TOML writer: enough for scenario dicts (tables, arrays of tables)."""
-
-    def is_table_list(v: Any) -> bool:
-        return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
-
-    lines = [
-        f"{k} = {toml_value(v)}"
-        for k, v in data.items()
-        if not isinstance(v, dict) and not is_table_list(v)
-    ]
-    for key, value in data.items():
-        if isinstance(value, dict):
-            lines += ["", f"[{key}]"] + [f"{k} = {toml_value(v)}" for k, v in value.items()]
-        elif is_table_list(value):
-            for item in value:
-                lines += ["", f"[[{key}]]"] + [f"{k} = {toml_value(v)}" for k, v in item.items()]
-    return "\n".join(lines) + "\n"
 
 
 _DELETE = object()
