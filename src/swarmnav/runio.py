@@ -22,7 +22,7 @@ from .errors import RunError
 from .framestore import FRAME_FIELDS
 from .leader import LeaderPath
 from .metrics import METRIC_NAMES
-from .model import A_IN, A_OUT, INNER, MIN, OUTER, PARAMETER_NAMES, RHO, Follower, L, V
+from .model import PARAMETER_NAMES, Follower, gain_columns
 from .result import SimulationResult, Violation
 from .scenario import Scenario
 
@@ -51,10 +51,14 @@ def write_json(data: Any, final: Path) -> Path:
     return Path(final)
 
 
+GAIN_NAMES = ("h", "V", "a", "a_inner", "l")
+
+
 def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
     """What ``trajectory.npz`` holds. Agent axes: 0 is the leader, ``i`` follower ``i``."""
     sc = result.scenario
     table = sc.table[1:]
+    gains = gain_columns(dict(zip(PARAMETER_NAMES, table[:, :8].T, strict=True)))
     return {
         "times": result.times,
         "positions": result.positions,
@@ -66,10 +70,8 @@ def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
         "t_select": result.t_select,
         "parameter_names": np.array(PARAMETER_NAMES),
         "parameters": table[:, :8],
-        "gain_names": np.array(["h", "V", "a", "a_inner", "l"]),
-        "gains": np.column_stack(
-            [_h(table), table[:, V], table[:, A_OUT], table[:, A_IN], table[:, L]]
-        ),
+        "gain_names": np.array(GAIN_NAMES),
+        "gains": np.column_stack([gains[name] for name in GAIN_NAMES]),
         "initial_positions": sc.positions,
         "leader_until": sc.leader.until,
         "leader_velocity": sc.leader.velocity,
@@ -150,10 +152,6 @@ def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
         **{name: np.asarray(data[name]) for name in METRIC_NAMES if name in data},
         wall_time=float(data["wall_time"]),
     )
-
-
-def _h(table: np.ndarray) -> np.ndarray:
-    return np.minimum(table[:, RHO] - table[:, OUTER], table[:, INNER] - table[:, MIN])
 
 
 def write_trajectory(result: SimulationResult, final: Path) -> Path:
