@@ -216,7 +216,8 @@ def _follower_step(
     ``(|du/dt|/A)^2``), which spares two square roots per follower and step.
 
     Reads positions ``pos`` and last velocities ``vel``; writes ``new_vel`` (the command at
-    time ``t``) and ``new_pos = pos + dt * new_vel``. Returns how many followers have no
+    time ``t``; it may be ``vel`` itself, updated in place) and ``new_pos = pos + dt *
+    new_vel``. Returns how many followers have no
     target or a broken link (``r > rho``). Arrays come one by one, not in a tuple: inside
     ``prange``, writes to arrays unpacked from a tuple argument were seen to be lost.
     """
@@ -246,6 +247,9 @@ def _follower_step(
             u_prime[i],
         )
         u_prime[i] = u_prime_i
+        ax = vx - vel[i, 0]  # read before new_vel is written: the two may be one array
+        ay = vy - vel[i, 1]
+        az = vz - vel[i, 2]
         new_vel[i, 0] = vx
         new_vel[i, 1] = vy
         new_vel[i, 2] = vz
@@ -268,9 +272,6 @@ def _follower_step(
             first_time[SPEED, i] = t
             first_value[SPEED, i] = math.sqrt(speed2)
         if s >= 1:
-            ax = vx - vel[i, 0]
-            ay = vy - vel[i, 1]
-            az = vz - vel[i, 2]
             accel2 = (ax * ax + ay * ay + az * az) * inv_dt2 / (table[i, A] * table[i, A])
             max_accel2[i] = max(max_accel2[i], accel2)
             window_accel2[i] = max(window_accel2[i], accel2)
@@ -381,7 +382,8 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     ``state`` is ``(pos, prev_pos, vel, target, t_select, u_prime, traveled, gap)``, updated
     in place; ``leader`` is ``(until, velocity)``; ``settings`` is ``(bound, dt, seed,
     step_begin, step_end, total_steps, record_every, graph_every)``. Positions
-    and velocities are double-buffered: each step writes the next ones beside the current.
+    are double-buffered (each step writes the next ones beside the current); velocities are
+    updated in place.
     """
     state_pos, state_prev_pos, state_vel, target, t_select, u_prime, traveled, gap = state
     until, leader_vel = leader
@@ -396,7 +398,7 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     inv_cell = 1.0 / cell
     floor_gap = cell - outer_max
     pos, prev_pos, vel = state_pos, state_prev_pos, state_vel
-    new_vel = np.zeros((n_agents, 3))
+    new_vel = vel  # velocities are updated in place: only follower i reads vel[i]
     spare_pos = np.empty((n_agents, 3))
     visited = np.zeros(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
@@ -435,7 +437,6 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
             record_args = (written, t, pos, new_vel, target, window_accel2)
             record(*frames, *record_args)
             written += 1
-        vel, new_vel = new_vel, vel
         if s < total_steps:
             spare_pos = prev_pos
             prev_pos, pos = pos, new_pos
