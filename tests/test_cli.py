@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from paper_table import table_1_row
+from scenario_data import DELETE, changed, table_1_row
 
 import swarmnav
 from swarmnav.tomlout import dumps as to_toml
@@ -63,21 +63,15 @@ BASE: dict[str, Any] = {
 }
 BOUND = 0.6
 
-_DELETE = object()
+_DELETE = DELETE
 
 
 def scenario(*changes: tuple[tuple[Any, ...], Any]) -> dict[str, Any]:
     """``BASE`` with each ``(path, value)`` set (``_DELETE`` removes the key)."""
-    data = copy.deepcopy(BASE)
+    data = BASE
     for path, value in changes:
-        node = data
-        for key in path[:-1]:
-            node = node[key]
-        if value is _DELETE:
-            del node[path[-1]]
-        else:
-            node[path[-1]] = value
-    return data
+        data = changed(data, path, value)
+    return copy.deepcopy(data)
 
 
 def write(path: Path, data: dict[str, Any] | str) -> Path:

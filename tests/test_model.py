@@ -8,7 +8,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
-from paper_table import TABLE_1
+from scenario_data import TABLE_1
 
 from swarmnav.errors import ParameterError
 from swarmnav.model import (

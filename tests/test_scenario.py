@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from paper_table import TABLE_1, table_1_row
+from scenario_data import DELETE, TABLE_1, changed, table_1_row
 
 import swarmnav
 from swarmnav import ScenarioError, assumption1_problems, generate_placement, parse_scenario
@@ -55,20 +55,12 @@ def base_scenario(positions: bool = True) -> dict[str, Any]:
     }
 
 
-_DELETE = object()
+_DELETE = DELETE
 
 
 def mutated(path: tuple[Any, ...], value: Any, positions: bool = True) -> dict[str, Any]:
     """``base_scenario()`` with the item at ``path`` replaced (or deleted)."""
-    data = copy.deepcopy(base_scenario(positions))
-    node = data
-    for key in path[:-1]:
-        node = node[key]
-    if value is _DELETE:
-        del node[path[-1]]
-    else:
-        node[path[-1]] = value
-    return data
+    return changed(base_scenario(positions), path, value)
 
 
 # (id, path, value, field named, hint of the rule)

@@ -183,10 +183,20 @@ def tree_depth(targets: np.ndarray) -> int:
     leader's, is ignored). Followers without a target, or whose chain of targets does not reach
     the leader, are left out; 0 when no follower has a target.
     """
+    depth, _ = _chain_depths(targets, np.zeros(len(targets)))
+    return int(depth.max())
+
+
+def _chain_depths(targets: np.ndarray, t_select: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per agent: the number of links to the leader along its targets (-1 when the chain does
+    not reach it; 0 for the leader), and the time (s) from which the whole chain is held (the
+    latest ``t_select`` along it). Followers with a non-finite ``t_select`` hold no target."""
     targets = np.asarray(targets, dtype=np.intp)
+    t_select = np.asarray(t_select, dtype=float)
     depth = np.full(len(targets), -1, dtype=np.intp)
     depth[0] = 0
-    has = targets >= 0
+    held_from = np.full(len(targets), -np.inf)
+    has = (targets >= 0) & np.isfinite(t_select)
     has[0] = False
     parent = np.where(has, targets, 0)
     for _ in range(len(targets)):
@@ -194,7 +204,8 @@ def tree_depth(targets: np.ndarray) -> int:
         if not ready.any():
             break
         depth[ready] = depth[parent[ready]] + 1
-    return int(depth.max())
+        held_from[ready] = np.maximum(t_select[ready], held_from[parent[ready]])
+    return depth, held_from
 
 
 def min_pair_distance(positions: np.ndarray) -> float:
@@ -292,20 +303,7 @@ def _depth_over_time(times: np.ndarray, targets: np.ndarray, t_select: np.ndarra
     Follower ``i`` counts from the time its whole chain of targets is held (the latest
     ``t_select`` along the chain), with its depth in the final tree.
     """
-    targets = np.asarray(targets, dtype=np.intp)
-    t_select = np.asarray(t_select, dtype=float)
-    depth = np.full(len(targets), -1, dtype=np.intp)
-    depth[0] = 0
-    held_from = np.full(len(targets), -np.inf)
-    has = (targets >= 0) & np.isfinite(t_select)
-    has[0] = False
-    parent = np.where(has, targets, 0)
-    for _ in range(len(targets)):
-        ready = has & (depth < 0) & (depth[parent] >= 0)
-        if not ready.any():
-            break
-        depth[ready] = depth[parent[ready]] + 1
-        held_from[ready] = np.maximum(t_select[ready], held_from[parent[ready]])
+    depth, held_from = _chain_depths(targets, t_select)
     counted = np.flatnonzero(depth > 0)
     order = counted[np.argsort(held_from[counted], kind="stable")]
     deepest = np.maximum.accumulate(depth[order]) if len(order) else np.zeros(0, dtype=np.intp)

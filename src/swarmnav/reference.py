@@ -17,7 +17,7 @@ from .framestore import FRAME_FIELDS
 from .kernels import VIOLATION_TOLERANCE
 from .law import law_terms
 from .loop import ACCEL, DISTANCE, SPEED
-from .model import A_IN, A_OUT, INNER, MIN, OUTER, RHO, SIGMA, A, K, L, parameter_table
+from .model import A_IN, A_OUT, INNER, MIN, OUTER, RHO, SIGMA, A, K, L
 from .result import SimulationResult
 from .scenario import Scenario
 from .targets import choose_target
@@ -29,7 +29,7 @@ def simulate_reference(
     """Simulate ``scenario`` step by step in NumPy; ``steps`` caps the number of steps and
     ``targets`` starts from a given target tree, as in :func:`swarmnav.simulate`."""
     started = time.perf_counter()
-    table = parameter_table(scenario.followers)
+    table = scenario.table
     state = EngineState.initial(scenario.positions)
     if targets is not None:
         state.target[1:] = targets[1:]

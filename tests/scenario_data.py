@@ -1,6 +1,9 @@
-"""Table 1 of the paper ("Follower parameters"), shared by the tests."""
+"""Data and helpers shared by the scenario tests: Table 1 of the paper, dict editing."""
 
 from __future__ import annotations
+
+import copy
+from typing import Any
 
 from swarmnav.model import PARAMETER_NAMES
 
@@ -20,3 +23,21 @@ TABLE_1 = {
 def table_1_row(number: int) -> dict[str, float]:
     """Follower ``number`` (1-based) of Table 1 as follower keys."""
     return {name: TABLE_1[name][number - 1] for name in PARAMETER_NAMES}
+
+
+DELETE = object()
+"""Value for :func:`changed` that removes the key."""
+
+
+def changed(data: dict[str, Any], path: tuple[Any, ...], value: Any) -> dict[str, Any]:
+    """A deep copy of the scenario dict ``data`` with the item at ``path`` set to ``value``
+    (or removed, for :data:`DELETE`)."""
+    data = copy.deepcopy(data)
+    node = data
+    for key in path[:-1]:
+        node = node[key]
+    if value is DELETE:
+        del node[path[-1]]
+    else:
+        node[path[-1]] = value
+    return data
