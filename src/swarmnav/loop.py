@@ -195,7 +195,6 @@ def _follower_step(
     pos,
     new_pos,
     vel,
-    new_vel,
     target,
     u_prime,
     dt,
@@ -215,9 +214,9 @@ def _follower_step(
     Speed and acceleration monitors hold squared ratios (``(|u|/U_leader)^2``,
     ``(|du/dt|/A)^2``), which spares two square roots per follower and step.
 
-    Reads positions ``pos`` and last velocities ``vel``; writes ``new_vel`` (the command at
-    time ``t``; it may be ``vel`` itself, updated in place) and ``new_pos = pos + dt *
-    new_vel``. Returns how many followers have no
+    Reads positions ``pos``; replaces each follower's last velocity in ``vel`` by its command
+    at time ``t`` (only follower ``i`` reads ``vel[i]``) and writes ``new_pos = pos + dt *
+    vel``. Returns how many followers have no
     target or a broken link (``r > rho``). Arrays come one by one, not in a tuple: inside
     ``prange``, writes to arrays unpacked from a tuple argument were seen to be lost.
     """
@@ -228,7 +227,7 @@ def _follower_step(
         j = target[i]
         if j == NO_TARGET:
             for c in range(3):
-                new_vel[i, c] = 0.0
+                vel[i, c] = 0.0
                 new_pos[i, c] = pos[i, c]
             loose += 1
             continue
@@ -247,12 +246,12 @@ def _follower_step(
             u_prime[i],
         )
         u_prime[i] = u_prime_i
-        ax = vx - vel[i, 0]  # read before new_vel is written: the two may be one array
+        ax = vx - vel[i, 0]
         ay = vy - vel[i, 1]
         az = vz - vel[i, 2]
-        new_vel[i, 0] = vx
-        new_vel[i, 1] = vy
-        new_vel[i, 2] = vz
+        vel[i, 0] = vx
+        vel[i, 1] = vy
+        vel[i, 2] = vz
         new_pos[i, 0] = pos[i, 0] + dt * vx
         new_pos[i, 1] = pos[i, 1] + dt * vy
         new_pos[i, 2] = pos[i, 2] + dt * vz
@@ -397,8 +396,7 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
         outer_max = max(outer_max, table[i, OUTER])
     inv_cell = 1.0 / cell
     floor_gap = cell - outer_max
-    pos, prev_pos, vel = state_pos, state_prev_pos, state_vel
-    new_vel = vel  # velocities are updated in place: only follower i reads vel[i]
+    pos, prev_pos, vel = state_pos, state_prev_pos, state_vel  # vel is updated in place
     spare_pos = np.empty((n_agents, 3))
     visited = np.zeros(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
@@ -417,12 +415,12 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
             )  # fmt: skip
         new_pos = spare_pos
         lx, ly, lz = leader_velocity(until, leader_vel, t)
-        new_vel[0, 0], new_vel[0, 1], new_vel[0, 2] = lx, ly, lz
+        vel[0, 0], vel[0, 1], vel[0, 2] = lx, ly, lz
         new_pos[0, 0] = pos[0, 0] + dt * lx
         new_pos[0, 1] = pos[0, 1] + dt * ly
         new_pos[0, 2] = pos[0, 2] + dt * lz
         loose = follower_step(
-            table, pos, new_pos, vel, new_vel, target, u_prime, dt, bound, t, s,
+            table, pos, new_pos, vel, target, u_prime, dt, bound, t, s,
             max_r_ratio, min_r, max_speed2, max_accel2, window_accel2, first_time, first_value,
         )  # fmt: skip
         is_frame = s % record_every == 0 or s == total_steps
@@ -434,24 +432,23 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
         ):
             disconnected_at = t
         if is_frame:
-            record_args = (written, t, pos, new_vel, target, window_accel2)
+            record_args = (written, t, pos, vel, target, window_accel2)
             record(*frames, *record_args)
             written += 1
         if s < total_steps:
             spare_pos = prev_pos
             prev_pos, pos = pos, new_pos
-    _restore(state_pos, state_prev_pos, state_vel, pos, prev_pos, vel)
+    _restore(state_pos, state_prev_pos, pos, prev_pos)
     return written, disconnected_at
 
 
 @njit(cache=True)
-def _restore(state_pos, state_prev_pos, state_vel, pos, prev_pos, vel):
-    """Put the latest positions and velocities back into the caller's arrays, whichever
-    buffers they ended in (any may alias any)."""
-    latest, previous, velocity = pos.copy(), prev_pos.copy(), vel.copy()
+def _restore(state_pos, state_prev_pos, pos, prev_pos):
+    """Put the latest positions back into the caller's arrays, whichever buffers they ended
+    in (any may alias any)."""
+    latest, previous = pos.copy(), prev_pos.copy()
     state_pos[:] = latest
     state_prev_pos[:] = previous
-    state_vel[:] = velocity
 
 
 advance_serial = _compiled(
