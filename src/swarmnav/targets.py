@@ -37,7 +37,7 @@ def crossing_fractions(d0: np.ndarray, d1: np.ndarray, radius: np.ndarray | floa
     leaving = moving & (qc < 0.0) & (end >= 0.0)
     entering = moving & (qc >= 0.0) & (end < 0.0)
     grazing = moving & (qc >= 0.0) & (end >= 0.0) & (qb < 0.0) & (-qb < 2.0 * qa) & (disc > 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # unused branches
         exit_root = np.where(qb >= 0.0, 2.0 * qc / (-qb - sq), (sq - qb) / (2.0 * qa))
         entry_root = 2.0 * qc / (sq - qb)
     tau = np.full(d0.shape[0], np.inf)
