@@ -16,7 +16,7 @@ import platform
 import time
 
 import swarmnav as sn
-from swarmnav.reference import simulate_reference
+from swarmnav.engine.reference import simulate_reference
 
 
 def best_of(repeat: int, run) -> float:

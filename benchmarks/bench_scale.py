@@ -31,8 +31,8 @@ import numba
 import numpy as np
 
 import swarmnav as sn
-from swarmnav.placement import placement_tree
-from swarmnav.reference import simulate_reference
+from swarmnav.engine.reference import simulate_reference
+from swarmnav.method.placement import placement_tree
 
 AGENT_STEPS = 2e8
 """Work per timed run (followers x steps), capped at 200,000 steps."""
@@ -103,7 +103,7 @@ def start_times() -> dict:
 MEMORY = """
 import resource, sys, tempfile, pathlib
 import swarmnav as sn
-from swarmnav.framestore import HDF5Frames
+from swarmnav.frames.store import HDF5Frames
 n, duration, dt = int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3])
 followers = tuple(sn.random_followers(n, seed=1))
 positions = sn.generate_placement(followers, seed=1)

@@ -22,8 +22,8 @@ import time
 from pathlib import Path
 
 import swarmnav as sn
-from swarmnav.sweeprun import run_sweep
-from swarmnav.sweepstore import load_sweep
+from swarmnav.studies.runner import run_sweep
+from swarmnav.studies.store import load_sweep
 
 SWEEP = """
 base = "paper"

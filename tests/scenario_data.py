@@ -5,7 +5,7 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-from swarmnav.model import PARAMETER_NAMES
+from swarmnav.method.parameters import PARAMETER_NAMES
 
 # One list per parameter, one entry per follower 1..10.
 TABLE_1 = {

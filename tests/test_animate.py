@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 import swarmnav as sn
-from swarmnav import animate
+from swarmnav.viz import animation as animate
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,7 @@ import pytest
 from scenario_data import DELETE, changed, table_1_row
 
 import swarmnav
-from swarmnav.tomlout import dumps as to_toml
+from swarmnav.util.toml import dumps as to_toml
 
 COMMAND = [sys.executable, "-m", "swarmnav"]
 ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
@@ -113,7 +113,7 @@ def assert_one_line_error(proc: subprocess.CompletedProcess[str], *names: str) -
 
 
 def paper_text(duration: float) -> str:
-    text = (resources.files("swarmnav") / "scenarios" / "paper.toml").read_text()
+    text = (resources.files("swarmnav.scenario") / "builtin" / "paper.toml").read_text()
     assert "duration = 200.0" in text
     return text.replace("duration = 200.0", f"duration = {duration}")
 

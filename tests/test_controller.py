@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import swarmnav as sn
-from swarmnav.controller import FollowerController
+from swarmnav.method.controller import FollowerController
 
 
 def fly_controllers(scenario: sn.Scenario, steps: int) -> dict[str, np.ndarray]:

@@ -8,8 +8,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import swarmnav as sn
-from swarmnav.engine import frames_between
-from swarmnav.reference import simulate_reference
+from swarmnav.engine.reference import simulate_reference
+from swarmnav.engine.storage import frames_between
 
 AXES = [np.array(v, dtype=float) for v in ([1, 0, 0], [0, 1, 0], [0, 0, 1])]
 
@@ -175,7 +175,7 @@ def test_leader_follows_its_segments():
 def test_chunked_run_equals_one_chunk(monkeypatch):
     scenario = sn.load_scenario("paper").with_changes(duration=10.0)
     whole = sn.simulate(scenario)
-    monkeypatch.setattr("swarmnav.engine.CHUNK_SECONDS", 1e-6)
+    monkeypatch.setattr("swarmnav.engine.driver.CHUNK_SECONDS", 1e-6)
     chunked = sn.simulate(scenario)
     np.testing.assert_array_equal(whole.positions, chunked.positions)
     np.testing.assert_array_equal(whole.accel_peak_ratio, chunked.accel_peak_ratio)

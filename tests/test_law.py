@@ -11,9 +11,19 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmnav import kernels
-from swarmnav.law import control_law, law_terms
-from swarmnav.model import A_IN, A_OUT, INNER, OUTER, SIGMA, Follower, K, L, parameter_table
+from swarmnav.method import law_compiled
+from swarmnav.method.law import control_law, law_terms
+from swarmnav.method.parameters import (
+    A_IN,
+    A_OUT,
+    INNER,
+    OUTER,
+    SIGMA,
+    Follower,
+    K,
+    L,
+    parameter_table,
+)
 
 SETTINGS = settings(max_examples=200, deadline=None)
 
@@ -35,7 +45,7 @@ RHO1, RHO2 = 4.0, 3.0  # rho', rho''
 def kernel_law(outer, inner, a, a_inner, l, k, sigma, dx, dy, dz, u_prime):  # noqa: E741
     """The compiled law called with the paper's gains (it takes two of them premultiplied)."""
     band_gain = 2.0 * l / (outer - inner)
-    return kernels.law(
+    return law_compiled.law(
         outer, inner, a, a_inner, band_gain, k, math.sqrt(1.0 - k * k), sigma, dx, dy, dz, u_prime
     )
 

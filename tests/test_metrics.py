@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import swarmnav as sn
-from swarmnav import metrics
+from swarmnav.frames import metrics
 
 # --- brute force: every pair, every rule spelled out -------------------------------------------
 

@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 from scenario_data import TABLE_1
 
-from swarmnav.errors import ParameterError
-from swarmnav.model import (
+from swarmnav.method.parameters import (
     A_IN,
     A_OUT,
     N_COLUMNS,
@@ -20,8 +19,9 @@ from swarmnav.model import (
     leader_speed_bound,
     parameter_table,
 )
-from swarmnav.model import L as L_COL
-from swarmnav.model import V as V_COL
+from swarmnav.method.parameters import L as L_COL
+from swarmnav.method.parameters import V as V_COL
+from swarmnav.util.errors import ParameterError
 
 # sqrt(5) (2 + sqrt(3)) = 2.2360680 * 3.7320508 = 8.3451193
 C_V = 8.345119301206996
@@ -60,7 +60,7 @@ def follower(**changes: object) -> Follower:
 
 
 def test_table_1_matches_paper_scenario_file() -> None:
-    text = resources.files("swarmnav").joinpath("scenarios/paper.toml").read_text()
+    text = resources.files("swarmnav.scenario").joinpath("builtin/paper.toml").read_text()
     rows = tomllib.loads(text)["followers"]
     assert len(rows) == 10
     for i, row in enumerate(rows):

@@ -11,7 +11,8 @@ import pytest
 from matplotlib.figure import Figure
 
 import swarmnav as sn
-from swarmnav import plots
+from swarmnav.viz import figures as plots
+from swarmnav.viz import style
 
 PAPER = ["trajectories", "distance_ratio", "speed_ratio", "accel_ratio", "theta"]
 NAMES = [*PAPER, "swarm_metrics"]
@@ -184,14 +185,14 @@ def test_draws_on_a_given_axes(result):
 
 
 def test_no_pyplot_needed():
-    code = "import sys, swarmnav.plots; sys.exit('matplotlib.pyplot' in sys.modules)"
+    code = "import sys, swarmnav.viz.figures; sys.exit('matplotlib.pyplot' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
 
 
 @pytest.fixture(scope="module")
 def crowd_result() -> sn.SimulationResult:
     """More than LINES_MAX followers: indicator figures become summary bands."""
-    followers = sn.random_followers(plots.LINES_MAX + 6, seed=2)
+    followers = sn.random_followers(style.LINES_MAX + 6, seed=2)
     positions = sn.generate_placement(followers, seed=2)
     sc = sn.load_scenario("paper").with_changes(
         followers=tuple(followers), positions=positions, duration=3.0
@@ -217,14 +218,14 @@ def test_crowds_get_a_summary_band(crowd_result):
 
 def test_crowd_trajectories_draw_a_subset(crowd_result):
     ax = plots.plot_trajectories(crowd_result).axes[0]
-    drawn = plots.drawn_followers(crowd_result.scenario.n)
-    assert len(drawn) == plots.LINES_MAX and drawn[0] == 1
+    drawn = style.drawn_followers(crowd_result.scenario.n)
+    assert len(drawn) == style.LINES_MAX and drawn[0] == 1
     assert drawn[-1] == crowd_result.scenario.n
     assert [line.get_label() for line in _follower_lines(ax)] == [f"follower {i}" for i in drawn]
 
 
 def test_swarm_metrics_figure(result):
-    from swarmnav.metrics import METRIC_NAMES, result_metrics
+    from swarmnav.frames.metrics import METRIC_NAMES, result_metrics
 
     fig = plots.plot_swarm_metrics(result)
     panels = fig.axes

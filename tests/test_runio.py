@@ -52,7 +52,7 @@ def test_load_run_of_a_folder_without_a_run_names_it(tmp_path):
 
 
 def test_thinned_result_keeps_every_per_frame_array_aligned(result):
-    from swarmnav.runio import thinned
+    from swarmnav.results.run_files import thinned
 
     frames = len(result.times)
     half = thinned(result, max_frames=(frames + 1) // 2)

@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 import swarmnav as sn
-from swarmnav import grid, kernels, loop
-from swarmnav.engine import _scratch
-from swarmnav.model import parameter_table
+from swarmnav.engine import loop
+from swarmnav.engine.driver import _scratch
+from swarmnav.method import selection_compiled as kernels
+from swarmnav.method.parameters import parameter_table
+from swarmnav.util import grid
 
 
 def grid_selection(table, prev_pos, pos, target, seed):
@@ -56,7 +58,7 @@ def test_grid_selection_picks_what_all_pairs_picks(seed):
 
 
 def test_engine_on_a_grown_swarm_matches_the_reference():
-    from swarmnav.reference import simulate_reference
+    from swarmnav.engine.reference import simulate_reference
 
     followers = tuple(sn.random_followers(40, seed=7))
     positions = sn.generate_placement(followers, seed=7)
@@ -99,7 +101,8 @@ def test_results_are_bitwise_identical_whatever_the_number_of_threads(restore_th
 
 
 def test_grid_connectivity_check_agrees_with_all_pairs():
-    from swarmnav.reference import _connected
+    from swarmnav.engine.reference import leader_semi_connected
+    from swarmnav.method.connectivity import leader_semi_connected_grid
 
     rng = np.random.default_rng(11)
     n = 300
@@ -107,14 +110,13 @@ def test_grid_connectivity_check_agrees_with_all_pairs():
     for seed in range(12):
         followers = sn.random_followers(n, seed=seed)
         table = parameter_table(followers)
-        inv_cell = 1.0 / table[1:, 0].max()
         visited = np.zeros(n + 1, dtype=np.bool_)
         queue = np.zeros(n + 1, dtype=np.int64)
         spread = rng.uniform(8, 30)
         pos = rng.uniform(-spread, spread, size=(n + 1, 3))
-        answer = loop.leader_semi_connected_grid(table, pos, inv_cell, visited, queue)
-        assert answer == _connected(table, pos), seed
+        answer = leader_semi_connected_grid(table, pos, visited, queue)
+        assert answer == leader_semi_connected(table[:, 0], pos), seed
         answers.append(answer)
         placed = sn.generate_placement(followers, seed=seed)
-        assert loop.leader_semi_connected_grid(table, placed, inv_cell, visited, queue)
+        assert leader_semi_connected_grid(table, placed, visited, queue)
     assert True in answers and False in answers, "both outcomes should be exercised"

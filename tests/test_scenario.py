@@ -16,9 +16,10 @@ import pytest
 from scenario_data import DELETE, TABLE_1, changed, table_1_row
 
 import swarmnav
-from swarmnav import ScenarioError, assumption1_problems, generate_placement, parse_scenario
-from swarmnav.scenario import load_scenario, scenario_from_dict
-from swarmnav.tomlout import dumps as to_toml
+from swarmnav.method.placement import assumption1_problems, generate_placement
+from swarmnav.scenario.scenario import load_scenario, parse_scenario, scenario_from_dict
+from swarmnav.util.errors import ScenarioError
+from swarmnav.util.toml import dumps as to_toml
 
 SOURCE = "swarm.toml"
 

@@ -16,11 +16,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarmnav.errors import ScenarioError
-from swarmnav.generators import random_leader_segments
-from swarmnav.scenario import load_scenario
-from swarmnav.sweep import Sweep, load_sweep_file, run_id
-from swarmnav.sweepfile import sweep_from_dict
+from swarmnav.scenario.generators import random_leader_segments
+from swarmnav.scenario.scenario import load_scenario
+from swarmnav.studies.sweep import Sweep, load_sweep_file, run_id
+from swarmnav.studies.sweep_file import sweep_from_dict
+from swarmnav.util.errors import ScenarioError
 
 COMMAND = [sys.executable, "-m", "swarmnav"]
 ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
@@ -44,7 +44,7 @@ def write(tmp_path: Path, text: str, name: str = "sweep.toml") -> Path:
 
 
 def sweep_of(data: dict, base: str = "paper") -> Sweep:
-    from swarmnav.scenario import scenario_dict
+    from swarmnav.scenario.scenario import scenario_dict
 
     raw, source = scenario_dict(base)
     return Sweep(sweep_from_dict({"base": base, **data}, "test.toml"), raw, source)
@@ -168,7 +168,7 @@ BAD_FILES = {
     "unknown top-level key": ('base = "paper"\nrepeat = 3\n', "did you mean 'repeats'"),
     "unknown scenario path": (
         'base = "paper"\n[axes]\n"followers.*.sigm" = [0.5]\n',
-        "axes.\"followers.*.sigm\": unknown field (did you mean 'sigma'?)",
+        "axes.\"followers.*.sigm\": unknown key (did you mean 'sigma'?)",
     ),
     "range without num": (
         'base = "paper"\n[axes]\n"followers.*.sigma" = { range = [0.0, 1.0] }\n',
@@ -223,8 +223,8 @@ def test_bad_sweep_files_exit_2_with_one_line_naming_the_field(tmp_path):
 
 
 def test_repeats_reuse_the_validated_point_scenario_with_their_own_seed():
-    from swarmnav.scenario import scenario_dict
-    from swarmnav.sweepworker import _PointCache
+    from swarmnav.scenario.scenario import scenario_dict
+    from swarmnav.studies.worker import _PointCache
 
     sweep = sweep_of({"repeats": 3, "axes": {"leader.speed_factor": [0.5, 1.5]}})
     raw, source = scenario_dict("paper")

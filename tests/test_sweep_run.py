@@ -19,12 +19,14 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from swarmnav import sweeprun, sweepworker
-from swarmnav.engine import simulate
-from swarmnav.sweep import load_sweep_file
-from swarmnav.sweeprows import result_row
-from swarmnav.sweeprun import run_sweep
-from swarmnav.sweepstore import RESULTS, TIMING_COLUMNS, SweepError, load_sweep, part_files
+from swarmnav.engine.driver import simulate
+from swarmnav.studies import runner as sweeprun
+from swarmnav.studies import worker as sweepworker
+from swarmnav.studies.rows import result_row
+from swarmnav.studies.runner import run_sweep
+from swarmnav.studies.store import RESULTS, TIMING_COLUMNS, load_sweep, part_files
+from swarmnav.studies.sweep import load_sweep_file
+from swarmnav.util.errors import SweepError
 
 COMMAND = [sys.executable, "-m", "swarmnav"]
 ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}

@@ -8,23 +8,24 @@ import os
 import subprocess
 import sys
 import tomllib
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from swarmnav.scenario import scenario_dict
-from swarmnav.summary import (
+from swarmnav.scenario.scenario import scenario_dict
+from swarmnav.studies.rows import closest_pair, swarm_extent
+from swarmnav.studies.runner import run_sweep
+from swarmnav.studies.store import RESULTS, load_sweep, part_files
+from swarmnav.studies.summary import (
     axis_table,
     slug,
     swept_parameters,
     wilson_interval,
     write_summary,
 )
-from swarmnav.sweeprows import min_pair_distance, swarm_extent
-from swarmnav.sweeprun import run_sweep
-from swarmnav.sweepstore import RESULTS, load_sweep, part_files
-from swarmnav.tomlout import dumps
+from swarmnav.util.toml import dumps
 
 COMMAND = [sys.executable, "-m", "swarmnav"]
 ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
@@ -112,17 +113,21 @@ def test_summarize_prints_tables_and_writes_figures(folder):
     assert table["runs"].tolist() == [3, 3]
 
 
-def test_min_pair_distance_and_extent_against_brute_force():
+def test_closest_pair_and_extent_against_brute_force():
     rng = np.random.default_rng(0)
     positions = rng.normal(size=(7, 12, 3)) * 5
     pairs = [
         np.linalg.norm(f[i] - f[j]) for f in positions for i in range(12) for j in range(i + 1, 12)
     ]
-    assert min_pair_distance(positions) == pytest.approx(min(pairs), rel=1e-12)
-    big = rng.normal(size=(2, 300, 3)) * 50  # the k-d tree branch
-    d = np.linalg.norm(big[:, :, None] - big[:, None, :], axis=3)
-    d[:, np.arange(300), np.arange(300)] = np.inf
-    assert min_pair_distance(big) == pytest.approx(d.min(), rel=1e-12)
+    unevaluated = SimpleNamespace(positions=positions, min_pair_distance=None)
+    assert closest_pair(unevaluated) == pytest.approx(min(pairs), rel=1e-12)
+    partly = np.full(7, np.nan)
+    partly[::3] = 100.0  # metrics at some frames only: computed from the frames instead
+    assert closest_pair(SimpleNamespace(positions=positions, min_pair_distance=partly)) == (
+        pytest.approx(min(pairs), rel=1e-12)
+    )
+    every = np.linspace(3.0, 2.0, 7)  # metrics at every frame: the run's own value
+    assert closest_pair(SimpleNamespace(positions=positions, min_pair_distance=every)) == 2.0
     followers = positions[:, 1:]
     spread = np.linalg.norm(followers - followers.mean(axis=1, keepdims=True), axis=2).max(axis=1)
     assert swarm_extent(positions) == pytest.approx((spread.mean(), spread.max(), spread[-1]))

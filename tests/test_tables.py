@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 import swarmnav as sn
-from swarmnav import tables
+from swarmnav.results import tables
 
 
 @pytest.fixture(scope="module")

@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmnav import kernels
-from swarmnav.model import Follower, parameter_table
-from swarmnav.targets import choose_target, crossing_fractions
+from swarmnav.method import selection_compiled as kernels
+from swarmnav.method.parameters import Follower, parameter_table
+from swarmnav.method.selection import choose_target, crossing_fractions
 
 SETTINGS = settings(max_examples=200, deadline=None)
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import swarmnav as sn
-from swarmnav import viewer
-from swarmnav.result import SimulationResult
+from swarmnav.results.result import SimulationResult
+from swarmnav.viz import viewer
 
 CHROMIUM_ARGS = [
     "--headless",
@@ -124,7 +124,7 @@ def test_targets_and_parameters(result):
 def test_palette_matches_the_figures(result):
     from matplotlib.colors import to_hex
 
-    from swarmnav.plots import follower_colors
+    from swarmnav.viz.style import follower_colors
 
     scale = viewer.viewer_payload(result)["palette"]["colorscale"]
     n = result.scenario.n

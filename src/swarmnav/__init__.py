@@ -2,27 +2,27 @@
 
 A single leader steers followers that each have their own sensing radius, maximum speed and
 maximum acceleration; every follower uses only what it senses, and the swarm provably stays
-leader semi-connected within every robot's limits.
+leader semi-connected within every robot's limits wherever the paper's theorems hold
+(docs/method.md says where they do not).
 """
 
-__version__ = "0.1.0"
-
-from .controller import FollowerController
-from .engine import simulate
-from .errors import ParameterError, PlacementError, RunError, ScenarioError, SwarmnavError
-from .law import control_law
-from .leader import LeaderPath, from_segments, from_waypoints
-from .model import Follower, Gains, leader_speed_bound
-from .placement import assumption1_problems, check_placement, generate_placement
-from .result import SimulationResult
-from .runio import load_run, save_run
-from .scenario import Scenario, builtin_names, load_scenario, parse_scenario
-from .swarms import random_followers
+from .engine.driver import simulate
+from .method.controller import FollowerController
+from .method.law import control_law
+from .method.leader import LeaderPath, from_segments, from_waypoints
+from .method.parameters import Follower, Gains, leader_speed_bound
+from .method.placement import assumption1_problems, check_placement, generate_placement
+from .results.result import SimulationResult
+from .results.run_files import load_run, save_run
+from .scenario.random_swarm import random_followers
+from .scenario.scenario import Scenario, builtin_names, load_scenario, parse_scenario
+from .util.errors import ParameterError, PlacementError, RunError, ScenarioError, SwarmnavError
+from .util.version import __version__
 
 _LAZY = {
-    "load_sweep": ("sweepstore", "load_sweep"),
-    "run_sweep": ("sweeprun", "run_sweep"),
-    "load_sweep_file": ("sweep", "load_sweep_file"),
+    "load_sweep": ("studies.store", "load_sweep"),
+    "run_sweep": ("studies.runner", "run_sweep"),
+    "load_sweep_file": ("studies.sweep", "load_sweep_file"),
 }
 
 

@@ -1,0 +1,85 @@
+"""The ``swarmnav`` Typer app, its exit statuses, and the one progress bar of its commands.
+
+The commands live in modules of their own (:mod:`.run`, :mod:`.analysis`, :mod:`.studies`)
+that import :data:`app` and register on it; :mod:`.main` imports them all.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+EXIT_OK, EXIT_BROKEN, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+"""Done and every guarantee held; done but a guarantee broke; bad input; interrupted."""
+
+app = typer.Typer(
+    name="swarmnav",
+    help=(
+        "Decentralized navigation of heterogeneous robot swarms in 3D. SCENARIO is a TOML "
+        "file or the name of a built-in scenario (see `swarmnav scenarios`). Exit status: 0 "
+        "every guarantee held, 1 a guarantee broke, 2 bad input."
+    ),
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+ScenarioArgument = Annotated[
+    str, typer.Argument(help="Scenario TOML file or built-in name.", show_default=False)
+]
+
+
+class BadInput(Exception):
+    """Raised inside commands for input the user must fix (one line, exit 2)."""
+
+
+def fail(message: str) -> None:
+    """Print ``message`` as one error line and exit with :data:`EXIT_BAD_INPUT`."""
+    print(f"swarmnav: error: {message}", file=sys.stderr)
+    raise SystemExit(EXIT_BAD_INPUT)
+
+
+class ProgressBar:
+    """A progress bar on stderr that appears only after ``delay`` seconds of work.
+
+    ``update(done, total, failed=None)`` moves it; ``failed`` adds a count of failures.
+    Use it as a context manager (it yields ``update``) or call :meth:`stop`.
+    """
+
+    def __init__(self, label: str, unit: str, enabled: bool, delay: float = 1.0) -> None:
+        self.label, self.unit = label, unit
+        self.enabled = enabled
+        self.delay = delay
+        self.started = time.perf_counter()
+        self.bar: Progress | None = None
+        self.task: Any = None
+
+    def __enter__(self):
+        return self.update
+
+    def update(self, done: int, total: int, failed: int | None = None) -> None:
+        if not self.enabled or time.perf_counter() - self.started < self.delay:
+            return
+        if self.bar is None:
+            columns = [TextColumn(self.label), BarColumn()]
+            columns.append(TextColumn(f"{{task.completed}}/{{task.total}} {self.unit}"))
+            if failed is not None:
+                columns.append(TextColumn("[red]{task.fields[failed]} failed"))
+            columns += [TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn()]
+            self.bar = Progress(*columns, console=Console(stderr=True), transient=True)
+            self.bar.start()
+            self.task = self.bar.add_task(self.label, total=total, failed=failed or 0)
+        self.bar.update(self.task, completed=done, total=total, failed=failed or 0)
+
+    def stop(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+            self.bar = None
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()

@@ -1,0 +1,233 @@
+"""The commands on one scenario: ``run``, ``check``, ``generate`` and ``scenarios``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from ..method.placement import assumption1_problems
+from ..scenario.scenario import Scenario, builtin_names, load_scenario, summarize
+from ..util.errors import ParameterError
+from .app import EXIT_BROKEN, EXIT_OK, BadInput, ProgressBar, ScenarioArgument, app, fail
+
+
+@app.command()
+def run(
+    scenario: ScenarioArgument,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (created).")],
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+    stream: Annotated[
+        bool | None,
+        typer.Option(
+            "--stream/--no-stream",
+            help="Stream frames to OUT/trajectory.h5 as they are recorded (default: when they "
+            "would take more than 256 MiB of memory) instead of writing trajectory.npz.",
+            show_default=False,
+        ),
+    ] = None,
+) -> None:
+    """Simulate SCENARIO; write report.json, trajectory.npz and the Fig. 5 figures to OUT.
+
+    Exit status 0 when every guarantee held, 1 when one broke (report.json says which,
+    where and when), 2 on bad input (nothing is written).
+    """
+    from ..engine.driver import simulate
+    from ..engine.storage import frame_sink
+    from ..results.run_files import save_run
+
+    sc = load_scenario(scenario)
+    _prepare_out(out)
+    sink = frame_sink(sc, out, stream)
+    with ProgressBar("simulating", "steps", enabled=not quiet and sys.stderr.isatty()) as update:
+        result = simulate(sc, progress=update, frames_to=sink)
+    save_run(result, out)
+    if not quiet:
+        _print_summary(result, out)
+    raise typer.Exit(EXIT_OK if result.held else EXIT_BROKEN)
+
+
+def _prepare_out(out: Path) -> None:
+    """Create the ``--out`` folder before any work, or explain in one line why it cannot be."""
+    if out.exists() and not out.is_dir():
+        raise BadInput(f"--out {out}: is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise BadInput(f"--out {out}: cannot create the folder ({error.strerror})") from None
+
+
+@app.command()
+def check(
+    scenario: ScenarioArgument,
+    as_json: Annotated[bool, typer.Option("--json", help="One JSON object on stdout.")] = False,
+) -> None:
+    """Validate SCENARIO only: the leader bound, each follower's gains and Assumption 1.
+
+    Exit status 0 when valid, 2 when not (Assumption 1 problems are listed as well).
+    """
+    sc = load_scenario(scenario, check_placement=False)
+    problems = assumption1_problems(sc.positions, sc.followers)
+    summary = _check_summary(sc, problems)
+    if as_json:
+        print(json.dumps(summary, indent=2))
+    else:
+        _print_check(sc, summary)
+    if problems:
+        fail(f"{sc.source}: followers: Assumption 1 violated: " + summarize(problems))
+
+
+@app.command()
+def generate(
+    n: Annotated[int, typer.Option("--n", min=1, help="Number of followers.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="File to write (.csv or .parquet).")],
+    seed: Annotated[
+        int, typer.Option("--seed", min=0, help="Seed of parameters and placement.")
+    ] = 0,
+    planar: Annotated[
+        bool, typer.Option("--planar", help="Place every follower at z = 0.")
+    ] = False,
+    ranges: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--range",
+            help="Override a parameter's range, as NAME=LOW,HIGH (repeatable); the three "
+            "inner radii take fractions of the next larger radius.",
+        ),
+    ] = None,
+) -> None:
+    """Write a random heterogeneous swarm with a valid placement (Assumption 1) to OUT.
+
+    Columns: the follower keys and x, y, z; use it as `[followers] file = "OUT"`.
+    """
+    from ..scenario.swarm_table import random_swarm, write_swarm
+
+    overrides = dict(_parse_range(text) for text in ranges or [])
+    try:
+        table = random_swarm(n, seed=seed, planar=planar, **overrides)
+    except ParameterError as error:
+        raise BadInput(f"--range {error.field}: {error.rule}") from None
+    write_swarm(table, out)
+    print(f"wrote {n} followers to {out}")
+
+
+def _parse_range(text: str) -> tuple[str, tuple[float, float]]:
+    name, _, bounds = text.partition("=")
+    try:
+        low, high = (float(v) for v in bounds.split(","))
+    except ValueError:
+        raise BadInput(f"--range {text!r}: expected NAME=LOW,HIGH") from None
+    return name.strip(), (low, high)
+
+
+@app.command()
+def scenarios() -> None:
+    """List the built-in scenarios (usable wherever a scenario file is accepted)."""
+    for name in builtin_names():
+        sc = load_scenario(name)
+        print(f"{name:12s} {sc.n:6d} followers  {sc.duration:g} s  {sc.description}")
+
+
+def _check_summary(sc: Scenario, problems: list[str]) -> dict[str, Any]:
+    return {
+        "scenario": sc.source,
+        "n_followers": sc.n,
+        "leader_speed_bound": sc.leader_speed_bound,
+        "leader_speed": sc.leader_speed,
+        "guarantees_apply": not sc.unsafe,
+        "steps": sc.steps,
+        "placement_generated": sc.placement_generated,
+        "followers": [{"number": i, **vars(f.gains)} for i, f in enumerate(sc.followers, start=1)],
+        "assumption1": {"ok": not problems, "problems": problems},
+    }
+
+
+def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
+    console = Console()
+    console.print(f"[bold]{sc.source}[/]: {sc.n} followers, {sc.steps} steps of {sc.dt:g} s")
+    console.print(
+        f"leader speed bound U_leader = min V_i = {sc.leader_speed_bound:.6g} m/s; "
+        f"leader speed {sc.leader_speed:.6g} m/s"
+        + ("" if not sc.unsafe else " [red](above the bound: guarantees do not apply)[/]")
+    )
+    table = Table("follower", "h [m]", "V [m/s]", "a [1/s]", "a' [1/s]", "l")
+    for entry in summary["followers"][:SUMMARY_ROWS]:
+        table.add_row(
+            str(entry["number"]),
+            *(f"{entry[key]:.6g}" for key in ("h", "V", "a", "a_inner", "l")),
+        )
+    console.print(table)
+    if sc.n > SUMMARY_ROWS:
+        console.print(f"(first {SUMMARY_ROWS} of {sc.n} followers; all with --json)")
+    problems = summary["assumption1"]["problems"]
+    if not problems:
+        origin = "generated from the seed" if sc.placement_generated else "given"
+        console.print(f"Assumption 1: [green]ok[/] (placement {origin})")
+    else:
+        console.print("Assumption 1: [red]violated[/]")
+        for problem in problems:
+            console.print(f"  - {problem}")
+
+
+def _print_summary(result: Any, out: Path) -> None:
+    report = result.report
+    console = Console()
+    table = Table(
+        "follower",
+        "target",
+        "t_select [s]",
+        "max r/rho",
+        "min r [m]",
+        "max |u|/U_L",
+        "max |du/dt|/A",
+        title=f"{report['scenario']}: {report['steps']} steps",
+    )
+    shown = _summary_rows(report["followers"])
+    for f in shown:
+        table.add_row(
+            str(f["number"]),
+            "-" if f["target"] is None else str(f["target"]),
+            _fmt(f["t_select"]),
+            _fmt(f["max_distance_ratio"]),
+            _fmt(f["min_distance"]),
+            _fmt(f["max_speed_ratio"]),
+            _fmt(f["max_accel_ratio"]),
+        )
+    console.print(table)
+    if len(shown) < len(report["followers"]):
+        selected = sum(f["target"] is not None for f in report["followers"])
+        console.print(
+            f"{len(shown)} of {len(report['followers'])} followers shown (those closest to a "
+            f"bound); {selected} selected a target; all are in report.json"
+        )
+    for name, entry in report["guarantees"].items():
+        status = "[green]held[/]" if entry["held"] else f"[red]broke[/] {entry['first_violation']}"
+        console.print(f"{name:13s} {status}")
+    if not report["guarantees_apply"]:
+        console.print("[yellow]leader faster than the bound: the guarantees do not apply[/]")
+    console.print(f"wrote {out}/report.json, trajectory.npz and figures")
+
+
+SUMMARY_ROWS = 20
+
+
+def _summary_rows(followers: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """All followers, or for large swarms the :data:`SUMMARY_ROWS` nearest to a bound."""
+    if len(followers) <= SUMMARY_ROWS:
+        return followers
+
+    def closeness(f: dict[str, Any]) -> float:
+        ratios = (f["max_distance_ratio"], f["max_speed_ratio"], f["max_accel_ratio"])
+        return max(r for r in ratios if r is not None) if f["target"] is not None else -1.0
+
+    nearest = sorted(followers, key=closeness, reverse=True)[:SUMMARY_ROWS]
+    return sorted(nearest, key=lambda f: f["number"])
+
+
+def _fmt(value: float | None) -> str:
+    return "-" if value is None else f"{value:.5g}"

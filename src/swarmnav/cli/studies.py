@@ -1,0 +1,219 @@
+"""Commands that run and summarise many runs (registered on :data:`swarmnav.cli.app`).
+
+``swarmnav sweep`` runs a sweep file into a results folder (resumable), ``swarmnav
+summarize`` prints and plots it, ``swarmnav sweep-point`` writes one run's scenario file.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich import box
+from rich.console import Console
+from rich.table import Table
+
+from .app import EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_OK, ProgressBar, app
+
+SweepArgument = Annotated[Path, typer.Argument(help="Sweep TOML file.", show_default=False)]
+
+
+@app.command()
+def sweep(
+    sweep_file: SweepArgument,
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="Results folder (created; reused to resume).")
+    ],
+    workers: Annotated[
+        int | None,
+        typer.Option(
+            "--workers",
+            "-w",
+            min=1,
+            help="Local processes (default: every core); ignored with --scheduler.",
+        ),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler", help="Dask scheduler address (tcp://HOST:8786): run on that cluster."
+        ),
+    ] = None,
+    batch: Annotated[
+        int | None,
+        typer.Option("--batch", min=1, help="Runs per task (default: about 1 s of work)."),
+    ] = None,
+    retry_failed: Annotated[
+        bool, typer.Option("--retry-failed", help="Run the failed runs again.")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+) -> None:
+    """Run SWEEP_FILE: one row per run appended to OUT/results.parquet as runs finish.
+
+    Running the same command again skips the runs already recorded and finishes the rest. A
+    run that fails is recorded with its message and does not stop the sweep. Exit status 0
+    when every run is recorded and none failed, 1 when some failed, 2 on bad input, 130 when
+    interrupted (finished runs are kept).
+    """
+    from ..studies.runner import run_sweep
+    from ..studies.sweep import load_sweep_file
+
+    spec = load_sweep_file(sweep_file)
+    show = _Display(enabled=not quiet)
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        state = run_sweep(spec, out, workers, scheduler, batch, retry_failed, show.update)
+    except KeyboardInterrupt:
+        show.stop()
+        if not quiet:
+            print(
+                f"swarmnav: sweep interrupted: {show.line()}; run it again to finish",
+                file=sys.stderr,
+            )
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        show.stop()
+    if not quiet:
+        print(f"{spec.spec.name}: {show.line()}; results in {out}/results.parquet")
+    raise typer.Exit(EXIT_BROKEN if state.failed else EXIT_OK)
+
+
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
+class _Display:
+    """Progress of a sweep: the bar on a terminal, a line per tenth elsewhere."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.state: Any = None
+        self.bar = ProgressBar("sweep", "runs", enabled=enabled and sys.stderr.isatty(), delay=0)
+        self.tenth = 0
+
+    def update(self, state: Any) -> None:
+        self.state = state
+        todo = state.total - state.skipped
+        self.bar.update(state.done, todo, failed=state.failed)
+        if (
+            self.enabled
+            and not sys.stderr.isatty()
+            and todo
+            and state.done * 10 // todo > self.tenth
+        ):
+            self.tenth = state.done * 10 // todo
+            print(f"swarmnav: sweep {self.line()}", file=sys.stderr, flush=True)
+
+    def line(self) -> str:
+        s = self.state
+        if s is None:
+            return "nothing run"
+        text = f"{s.skipped + s.done}/{s.total} runs recorded ({s.done} now, {s.failed} failed"
+        return text + f", {s.skipped} already there), {s.wall_seconds:.1f} s"
+
+    def stop(self) -> None:
+        self.bar.stop()
+
+
+@app.command()
+def summarize(
+    folder: Annotated[Path, typer.Argument(help="Results folder of a sweep.")],
+    plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figures.")] = True,
+) -> None:
+    """Summarise a sweep: a table and a figure per swept parameter.
+
+    Tables: connectivity kept (share of runs, with a 95 % Wilson interval), maxima of the
+    three ratios, closest approach of two agents, swarm extent. Each is printed and written
+    as CSV, and each figure against each parameter as PNG, into FOLDER/summary/.
+    """
+    from ..studies.store import load_sweep
+    from ..studies.summary import summary_tables, write_summary
+
+    frame = load_sweep(folder)
+    console = Console()
+    name = frame.attrs["sweep"].get("name", str(folder))
+    done = int((frame["status"] == "done").sum())
+    console.print(f"[bold]{name}[/]: {len(frame)} runs, {done} done, {len(frame) - done} failed")
+    for parameter, table in summary_tables(frame).items():
+        console.print(_rich_table(parameter, table))
+    console.print(_LEGEND)
+    written = write_summary(frame, folder / "summary", plots)
+    console.print(f"wrote {len(written)} files to {folder / 'summary'}")
+
+
+_COLUMNS = {
+    "distance_max_ratio": "r/rho",
+    "speed_max_ratio": "u/U_L",
+    "acceleration_max_ratio": "du/A",
+    "min_agent_distance": "min d",
+    "extent_mean": "extent",
+}
+_LEGEND = (
+    "kept: share of runs that stayed leader semi-connected, with its 95 % Wilson interval; "
+    "maxima of r/rho, |u|/U_leader and |du/dt|/A; min d: closest two agents came (m); "
+    "extent: swarm extent (largest follower distance from the centroid, m), mean over runs "
+    "of its time mean"
+)
+
+
+def _rich_table(parameter: str, table: Any) -> Table:
+    rich = Table(
+        "value",
+        "runs",
+        "fail",
+        "kept",
+        "95% CI",
+        *_COLUMNS.values(),
+        title=parameter,
+        box=box.SIMPLE_HEAD,
+        pad_edge=False,
+        padding=(0, 1, 0, 0),
+        show_edge=False,
+    )
+    for value, row in table.iterrows():
+        interval = f"{row['kept_low']:.2f}-{row['kept_high']:.2f}"
+        numbers = (_fmt(row[k]) for k in _COLUMNS)
+        rich.add_row(
+            _fmt(value),
+            str(int(row["runs"])),
+            str(int(row["failed"])),
+            f"{row['kept']:.2f}",
+            interval,
+            *numbers,
+        )
+    return rich
+
+
+def _fmt(value: Any) -> str:
+    return f"{value:.3g}" if isinstance(value, float) else str(value)
+
+
+@app.command("sweep-point")
+def sweep_point(
+    sweep_file: SweepArgument,
+    run: Annotated[str, typer.Argument(help="Run id (or a unique prefix), as in results.")],
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Scenario file to write (default: stdout).")
+    ] = None,
+) -> None:
+    """Write the scenario file of one run of SWEEP_FILE (replay it with swarmnav run).
+
+    Generated followers, placement and leader path are written out in full.
+    """
+    from ..studies.sweep import load_sweep_file
+    from ..util.atomic import atomic_path
+    from ..util.toml import dumps
+
+    spec = load_sweep_file(sweep_file)
+    chosen = spec.find(run)
+    text = f"# {spec.spec.source}: run {chosen.run_id} (point {chosen.point}, "
+    text += f"repeat {chosen.repeat})\n" + dumps(spec.scenario_dict(chosen))
+    if out is None:
+        sys.stdout.write(text)
+        return
+    with atomic_path(out) as temporary:
+        temporary.write_text(text)

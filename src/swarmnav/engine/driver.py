@@ -1,0 +1,276 @@
+"""The simulation driver: runs the compiled time loop in chunks and gathers the result."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ..frames.metrics import METRIC_NAMES, frame_metrics
+from ..frames.store import FrameSink, MemoryFrames
+from ..method.guarantees import PER_FOLLOWER
+from ..method.parameters import RHO
+from ..method.selection_compiled import NO_TARGET
+from ..results.result import SimulationResult, Violation
+from ..scenario.scenario import Scenario
+from . import loop
+from .storage import frames_between
+
+ProgressCallback = Callable[[int, int], None]
+"""Called as ``progress(steps_done, steps_total)`` between chunks."""
+
+CHUNK_SECONDS = 0.1
+"""Target wall time of one compiled chunk: short enough for a live progress bar."""
+PARALLEL_THRESHOLD = 2000
+"""Followers from which the per-follower update runs on all threads (below, one thread)."""
+
+
+@dataclass
+class EngineState:
+    """Mutable state of a run, struct-of-arrays over agents (row 0 is the leader).
+
+    ``max_speed2``, ``max_accel2`` and ``window_accel2`` hold the largest squared speed and
+    acceleration ratios (over the run, and since the last frame). Per-agent first violations
+    ``first_time`` / ``first_value`` have one row per guarantee in
+    :data:`PER_FOLLOWER` (time ``inf`` while unbroken); ``disconnected_at`` is the first time
+    the sensing graph was found not leader semi-connected.
+    """
+
+    pos: np.ndarray
+    prev_pos: np.ndarray
+    vel: np.ndarray
+    target: np.ndarray
+    t_select: np.ndarray
+    u_prime: np.ndarray
+    traveled: np.ndarray
+    gap: np.ndarray
+    max_r_ratio: np.ndarray
+    min_r: np.ndarray
+    max_speed2: np.ndarray
+    max_accel2: np.ndarray
+    window_accel2: np.ndarray
+    first_time: np.ndarray
+    first_value: np.ndarray
+    disconnected_at: float = math.inf
+
+    @classmethod
+    def initial(cls, positions: np.ndarray) -> EngineState:
+        n_agents = len(positions)
+        pos = np.array(positions, dtype=float)
+        return cls(
+            pos=pos,
+            prev_pos=pos.copy(),
+            vel=np.zeros_like(pos),
+            target=np.full(n_agents, NO_TARGET, dtype=np.int64),
+            t_select=np.full(n_agents, np.nan),
+            u_prime=np.zeros(n_agents),
+            traveled=np.zeros(n_agents),
+            gap=np.zeros(n_agents),
+            max_r_ratio=np.zeros(n_agents),
+            min_r=np.full(n_agents, np.inf),
+            max_speed2=np.zeros(n_agents),
+            max_accel2=np.zeros(n_agents),
+            window_accel2=np.zeros(n_agents),
+            first_time=np.full((len(PER_FOLLOWER), n_agents), np.inf),
+            first_value=np.zeros((len(PER_FOLLOWER), n_agents)),
+        )
+
+    @property
+    def monitors(self) -> tuple[np.ndarray, ...]:
+        return (
+            self.max_r_ratio,
+            self.min_r,
+            self.max_speed2,
+            self.max_accel2,
+            self.window_accel2,
+        )
+
+
+def use_threads(n_followers: int) -> bool:
+    """Whether a swarm this large runs its per-follower update on all of Numba's threads."""
+    return n_followers >= PARALLEL_THRESHOLD and numba.get_num_threads() > 1
+
+
+def simulate(
+    scenario: Scenario,
+    progress: ProgressCallback | None = None,
+    parallel: bool | None = None,
+    targets: np.ndarray | None = None,
+    frames_to: FrameSink | None = None,
+) -> SimulationResult:
+    """Simulate ``scenario`` with the compiled engine; see :class:`SimulationResult`.
+
+    ``parallel`` forces the threaded (True) or serial (False) update; by default it is used
+    from :data:`PARALLEL_THRESHOLD` followers on. Both give bitwise the same result.
+    ``targets`` (shape (n + 1,), 0 the leader, -1 none) starts followers already following
+    those targets, selected at t = 0 (for instance the tree of
+    :func:`swarmnav.method.placement.placement_tree`); by default every follower starts at rest.
+    ``frames_to`` receives the recorded frames chunk by chunk (default: kept in memory; see
+    :class:`swarmnav.frames.store.HDF5Frames` to stream them to disk).
+    """
+    started = time.perf_counter()
+    table = scenario.table
+    state = EngineState.initial(scenario.positions)
+    if targets is not None:
+        state.target[:] = targets
+        state.target[0] = NO_TARGET
+        state.t_select[state.target >= 0] = 0.0
+    total = scenario.steps
+    threaded = use_threads(scenario.n) if parallel is None else parallel
+    scratch = _scratch(len(table))
+    sink = MemoryFrames() if frames_to is None else frames_to
+    metrics: list[dict[str, np.ndarray]] = []
+    begin, chunk, recorded = 0, 1000, 0
+    while begin <= total:
+        end = min(total + 1, begin + chunk)
+        frames = _frame_buffers(
+            frames_between(begin, end, total, scenario.record_every), len(table)
+        )
+        tick = time.perf_counter()
+        _advance(scenario, table, state, frames, scratch, begin, end, threaded)
+        metrics.append(chunk_metrics(scenario, state, frames, recorded))
+        recorded += len(frames[0])
+        sink.append(frames)
+        chunk = _next_chunk(chunk, end - begin, time.perf_counter() - tick)
+        begin = end
+        if progress is not None:
+            progress(min(begin, total), total)
+    joined = {name: np.concatenate([m[name] for m in metrics]) for name in METRIC_NAMES}
+    return assemble_result(
+        scenario, state, {**sink.frames(), **joined}, time.perf_counter() - started
+    )
+
+
+def chunk_metrics(
+    scenario: Scenario, state: EngineState, frames: tuple[np.ndarray, ...], first: int
+) -> dict[str, np.ndarray]:
+    """Swarm metrics of a chunk of frames (``first`` is the index of its first frame in the
+    run), NaN except every ``scenario.metrics_period``-th frame. Targets are those held at
+    the end of the chunk, which at each frame's time are the ones held then."""
+    times, positions = frames[0], frames[1]
+    out = {name: np.full(len(times), np.nan) for name in METRIC_NAMES}
+    period = scenario.metrics_period
+    chosen = [k for k in range(len(times)) if period and (first + k) % period == 0]
+    if chosen:
+        rho = scenario.table[:, RHO].copy()
+        values = frame_metrics(times[chosen], positions[chosen], rho, state.target, state.t_select)
+        for name in METRIC_NAMES:
+            out[name][chosen] = values[name]
+    return out
+
+
+def _advance(
+    scenario: Scenario,
+    table: np.ndarray,
+    state: EngineState,
+    frames: tuple[np.ndarray, ...],
+    scratch: tuple[np.ndarray, ...],
+    begin: int,
+    end: int,
+    threaded: bool,
+) -> None:
+    settings = (
+        float(scenario.leader_speed_bound),
+        float(scenario.dt),
+        int(scenario.seed),
+        int(begin),
+        int(end),
+        int(scenario.steps),
+        int(scenario.record_every),
+        int(scenario.graph_every or scenario.record_every),
+    )
+    advance = loop.advance_parallel if threaded else loop.advance_serial
+    written, disconnected_at = advance(
+        table,
+        (
+            state.pos,
+            state.prev_pos,
+            state.vel,
+            state.target,
+            state.t_select,
+            state.u_prime,
+            state.traveled,
+            state.gap,
+        ),
+        (scenario.leader.until, scenario.leader.velocity),
+        settings,
+        frames,
+        state.monitors,
+        state.first_time,
+        state.first_value,
+        scratch,
+    )
+    assert written == len(frames[0])
+    state.disconnected_at = min(state.disconnected_at, disconnected_at)
+
+
+def _scratch(n_agents: int) -> tuple[np.ndarray, ...]:
+    """Work arrays of target selection: earliest crossing, best candidate and its key, the
+    followers touched this step and their count."""
+    return (
+        np.full(n_agents, np.inf),
+        np.full(n_agents, NO_TARGET, dtype=np.int64),
+        np.zeros(n_agents, dtype=np.uint64),
+        np.zeros(n_agents, dtype=np.int64),
+        np.zeros(1, dtype=np.int64),
+    )
+
+
+def _next_chunk(previous: int, done: int, elapsed: float) -> int:
+    if elapsed <= 0.0:
+        return previous * 4
+    return int(min(max(done * CHUNK_SECONDS / elapsed, 100), previous * 8))
+
+
+def _frame_buffers(count: int, n_agents: int) -> tuple[np.ndarray, ...]:
+    return (
+        np.empty(count),
+        np.empty((count, n_agents, 3)),
+        np.empty((count, n_agents, 3)),
+        np.empty((count, n_agents)),
+        np.empty((count, n_agents)),
+        np.empty((count, n_agents)),
+    )
+
+
+def first_violations(state: EngineState) -> dict[str, Violation | None]:
+    """The earliest violation of each guarantee over all followers (lowest number on ties)."""
+    violations: dict[str, Violation | None] = {}
+    for kind, name in enumerate(PER_FOLLOWER):
+        times = state.first_time[kind]
+        agent = int(np.argmin(times))
+        violations[name] = (
+            None
+            if math.isinf(times[agent])
+            else Violation(float(times[agent]), agent, float(state.first_value[kind, agent]))
+        )
+    violations["connectivity"] = (
+        None
+        if math.isinf(state.disconnected_at)
+        else Violation(float(state.disconnected_at), None, 0.0)
+    )
+    return violations
+
+
+def assemble_result(
+    scenario: Scenario, state: EngineState, frames: dict[str, np.ndarray], wall: float
+) -> SimulationResult:
+    """A :class:`SimulationResult` from the final state and the recorded frames (arrays by
+    :data:`swarmnav.frames.store.FRAME_FIELDS` name; ``times`` is read into memory)."""
+    has_target = state.target >= 0
+    return SimulationResult(
+        scenario=scenario,
+        **{**frames, "times": np.asarray(frames["times"])},
+        targets=state.target.copy(),
+        t_select=state.t_select.copy(),
+        max_distance_ratio=np.where(has_target, state.max_r_ratio, np.nan),
+        min_distance=np.where(has_target, state.min_r, np.nan),
+        max_speed_ratio=np.sqrt(state.max_speed2),
+        max_accel_ratio=np.sqrt(state.max_accel2),
+        violations=first_violations(state),
+        wall_time=wall,
+    )

@@ -1,0 +1,203 @@
+"""Followers, their derived gains and the leader speed bound (eqs. 2 and 9).
+
+Symbols of the paper and their names here:
+
+=========  ==================  ============================================
+symbol     attribute           meaning
+=========  ==================  ============================================
+rho        ``sensing_radius``  sensing range, m
+rho'       ``outer_radius``    outer switching radius, m
+rho''      ``inner_radius``    inner switching radius, m
+rho'''     ``min_radius``      lowest allowed distance to the target, m
+U          ``max_speed``       maximum speed, m/s
+A          ``max_accel``       maximum acceleration, m/s^2
+k          ``k``               split of the tangential input, in [-1, 1]
+sigma      ``sigma``           spread of the swarm, in [-1, 1]
+=========  ==================  ============================================
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import numbers
+import operator
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, fields
+from functools import cached_property
+
+import numpy as np
+
+from ..util.errors import ParameterError
+
+SQRT5_2_SQRT3 = math.sqrt(5.0) * (2.0 + math.sqrt(3.0))
+SQRT_9_2_SQRT6 = math.sqrt(9.0 + 2.0 * math.sqrt(6.0))
+
+PARAMETER_NAMES = (
+    "sensing_radius",
+    "outer_radius",
+    "inner_radius",
+    "min_radius",
+    "max_speed",
+    "max_accel",
+    "k",
+    "sigma",
+)
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Gains derived from a follower's parameters (eq. 9).
+
+    ``h`` (m), ``V`` (m/s, the follower's share of the leader bound), ``a`` (1/s, outer gain),
+    ``a_inner`` (1/s, ``a'``, inner gain), ``l`` (dimensionless, tangential scale).
+    """
+
+    h: float
+    V: float
+    a: float
+    a_inner: float
+    l: float  # noqa: E741 - the paper's symbol
+
+
+def _columns_of(values: Mapping[str, float]) -> dict[str, np.ndarray]:
+    return {name: np.array([values[name]], dtype=float) for name in PARAMETER_NAMES}
+
+
+@dataclass(frozen=True)
+class Follower:
+    """One follower's parameters, validated on construction.
+
+    Raises :class:`ParameterError` (a ``ValueError``) naming the field and the rule broken.
+    """
+
+    sensing_radius: float
+    outer_radius: float
+    inner_radius: float
+    min_radius: float
+    max_speed: float
+    max_accel: float
+    k: float
+    sigma: float
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+                raise ParameterError(f.name, f"must be a number (got {value!r})")
+            if not math.isfinite(value):
+                raise ParameterError(f.name, f"must be finite (got {value!r})")
+            object.__setattr__(self, f.name, float(value))
+        problem = parameter_problem(_columns_of(self.as_dict()))
+        if problem is not None:
+            raise ParameterError(problem[1], problem[2])
+
+    @classmethod
+    def trusted(cls, values: Mapping[str, float]) -> Follower:
+        """A follower from float parameters already checked by :func:`parameter_problem`
+        (for whole tables, which are validated at once)."""
+        follower = object.__new__(cls)
+        for name in PARAMETER_NAMES:
+            object.__setattr__(follower, name, values[name])
+        return follower
+
+    @cached_property
+    def gains(self) -> Gains:
+        """The derived gains ``h, V, a, a', l`` of eq. (9)."""
+        columns = gain_columns(_columns_of(self.as_dict()))
+        return Gains(**{name: float(values[0]) for name, values in columns.items()})
+
+    def as_dict(self) -> dict[str, float]:
+        """The eight parameters by name."""
+        return {name: getattr(self, name) for name in PARAMETER_NAMES}
+
+
+def parameter_problem(columns: Mapping[str, np.ndarray]) -> tuple[int, str, str] | None:
+    """The first rule broken by followers given as columns, or None.
+
+    ``columns`` maps each of :data:`PARAMETER_NAMES` to an array of finite numbers over
+    followers. Returns ``(row, field, rule)`` for the earliest row breaking a rule. The rules:
+    ``0 < min_radius < inner_radius < outer_radius < sensing_radius``, ``max_speed > 0``,
+    ``max_accel > 0``, ``|k| <= 1``, ``|sigma| <= 1``.
+    """
+    checks: list[tuple[str, np.ndarray, Callable[[int], str]]] = []
+    low = columns["min_radius"]
+    checks.append(("min_radius", low <= 0, lambda r: f"must be > 0 (got {low[r]:g})"))
+    order = ("min_radius", "inner_radius", "outer_radius", "sensing_radius")
+    for smaller, larger in itertools.pairwise(order):
+        lo, hi = columns[smaller], columns[larger]
+
+        def rule(r: int, lo=lo, hi=hi, larger=larger) -> str:
+            return f"must be smaller than {larger} ({lo[r]:g} >= {hi[r]:g})"
+
+        checks.append((smaller, ~(lo < hi), rule))
+    for name in ("max_speed", "max_accel"):
+        v = columns[name]
+        checks.append((name, v <= 0, lambda r, v=v: f"must be > 0 (got {v[r]:g})"))
+    for name in ("k", "sigma"):
+        v = columns[name]
+        checks.append(
+            (name, np.abs(v) > 1, lambda r, v=v, n=name: f"must satisfy |{n}| <= 1 (got {v[r]:g})")
+        )
+    broken = np.stack([bad for _, bad, _ in checks])
+    rows = np.flatnonzero(broken.any(axis=0))
+    if len(rows) == 0:
+        return None
+    row = int(rows[0])
+    field, _, describe = checks[int(np.argmax(broken[:, row]))]
+    return row, field, describe(row)
+
+
+def gain_columns(columns: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The gains of eq. (9) for followers given as columns: ``h`` (m), ``V`` (m/s), ``a`` and
+    ``a_inner`` (1/s), ``l``; each an array over followers."""
+    rho, outer = columns["sensing_radius"], columns["outer_radius"]
+    inner, low = columns["inner_radius"], columns["min_radius"]
+    accel = columns["max_accel"]
+    h = np.minimum(rho - outer, inner - low)
+    V = np.minimum(columns["max_speed"], np.sqrt(accel * h / SQRT5_2_SQRT3))
+    l = np.minimum(1.0, (outer - inner) * accel / (2.0 * SQRT_9_2_SQRT6 * V**2))  # noqa: E741
+    return {"h": h, "V": V, "a": V / (rho - outer), "a_inner": V / (inner - low), "l": l}
+
+
+def leader_speed_bound(followers: Sequence[Follower]) -> float:
+    """``U_leader = min_i V_i`` (eq. 2), in m/s: the fastest the leader may go."""
+    if not followers:
+        raise ParameterError("followers", "at least one follower is needed")
+    return table_leader_speed_bound(parameter_table(followers))
+
+
+def table_leader_speed_bound(table: np.ndarray) -> float:
+    """``U_leader = min_i V_i`` (eq. 2), in m/s, of followers given as a parameter table."""
+    return float(table[1:, V].min())
+
+
+# Column layout of the parameter table used by the array kernels (row 0 is the leader).
+RHO, OUTER, INNER, MIN, U, A, K, SIGMA, A_OUT, A_IN, L, V, BAND_GAIN, K_PHI = range(14)
+N_COLUMNS = 14
+
+
+def parameter_table(followers: Sequence[Follower]) -> np.ndarray:
+    """Followers as a struct-of-arrays table, shape ``(n + 1, N_COLUMNS)``.
+
+    Row ``i`` is follower ``i`` (1-based, as in the paper); row 0 stands for the leader and is
+    all zeros. Columns: ``RHO, OUTER, INNER, MIN, U, A, K, SIGMA`` (the parameters), then the
+    gains ``A_OUT`` (a), ``A_IN`` (a'), ``L`` (l) and ``V``, and two constants of the law:
+    ``BAND_GAIN`` (``2 l / (rho' - rho'')``, 1/m) and ``K_PHI`` (``sqrt(1 - k^2)``).
+    """
+    values = np.array(list(map(operator.attrgetter(*PARAMETER_NAMES), followers)), dtype=float)
+    return table_from_columns(dict(zip(PARAMETER_NAMES, values.reshape(-1, 8).T, strict=True)))
+
+
+def table_from_columns(columns: Mapping[str, np.ndarray]) -> np.ndarray:
+    """:func:`parameter_table` for followers given as validated columns."""
+    n = len(columns["sensing_radius"])
+    table = np.zeros((n + 1, N_COLUMNS))
+    for col, name in enumerate(PARAMETER_NAMES):
+        table[1:, col] = columns[name]
+    gains = gain_columns(columns)
+    table[1:, A_OUT], table[1:, A_IN] = gains["a"], gains["a_inner"]
+    table[1:, L], table[1:, V] = gains["l"], gains["V"]
+    table[1:, BAND_GAIN] = 2.0 * gains["l"] / (columns["outer_radius"] - columns["inner_radius"])
+    table[1:, K_PHI] = np.sqrt(1.0 - columns["k"] ** 2)
+    return table

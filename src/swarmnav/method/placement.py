@@ -1,0 +1,227 @@
+"""Initial placement: Assumption 1 checked, and valid placements generated from a seed.
+
+Positions are ``(n + 1, 3)`` arrays in m: row 0 the leader, row ``i`` follower ``i``.
+Assumption 1: for every follower ``i`` some other agent lies in its band
+``rho''_i < |x_j - x_i| < rho'_i`` and none lies within ``rho''_i``; some follower has the
+leader in its band. The initial sensing graph must also be leader semi-connected.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ..util import grid
+from ..util.errors import PlacementError
+from .connectivity import leader_semi_connected_grid
+from .parameters import INNER, OUTER, Follower, parameter_table
+
+
+def agent_name(index: int) -> str:
+    """``"the leader"`` for row 0, ``"follower i"`` otherwise."""
+    return "the leader" if index == 0 else f"follower {index}"
+
+
+def assumption1_problems(
+    positions: np.ndarray, followers: Sequence[Follower], table: np.ndarray | None = None
+) -> list[str]:
+    """Every way the placement breaks Assumption 1 or initial leader semi-connectivity.
+
+    An empty list means the placement is valid. Each entry names the follower and why.
+    Neighbours come from a KD-tree, so this is O(n log n). ``table`` is the followers'
+    :func:`parameter_table` when the caller has it already.
+    """
+    from scipy.spatial import cKDTree  # loaded only when a placement is checked
+
+    positions = np.asarray(positions, dtype=float)
+    table = parameter_table(followers) if table is None else table
+    inner, outer = table[:, INNER], table[:, OUTER]
+    tree = cKDTree(positions)
+    first, second, d = _close_pairs(tree, float(outer[1:].max()))
+    problems = []
+    in_band = np.zeros(len(positions), dtype=bool)
+    leader_in_a_band = False
+    for me, other in ((first, second), (second, first)):
+        band = (me > 0) & (d > inner[me]) & (d < outer[me])
+        in_band[me[band]] = True
+        leader_in_a_band |= bool(np.any(band & (other == 0)))
+    nearest_d, nearest = _nearest_other(tree, positions)
+    for i in range(1, len(positions)):
+        j = int(nearest[i])
+        if nearest_d[i] <= inner[i]:
+            problems.append(
+                f"follower {i}: {agent_name(j)} is within its inner_radius "
+                f"({nearest_d[i]:.4g} m <= {inner[i]:g} m)"
+            )
+        if not in_band[i]:
+            problems.append(
+                f"follower {i}: no agent in its band {inner[i]:g} m < r < {outer[i]:g} m "
+                f"(nearest is {agent_name(j)} at {nearest_d[i]:.4g} m)"
+            )
+    if not leader_in_a_band:
+        problems.append("no follower has the leader in its band (inner_radius < r < outer_radius)")
+    unreachable = _unreachable_from_leader(positions, table)
+    if unreachable:
+        listed = ", ".join(str(i) for i in unreachable[:20])
+        more = f" and {len(unreachable) - 20} more" if len(unreachable) > 20 else ""
+        who = "follower" if len(unreachable) == 1 else "followers"
+        problems.append(
+            f"{who} {listed}{more}: not reachable from the leader in the initial sensing graph"
+        )
+    return problems
+
+
+def _close_pairs(tree: Any, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Agent pairs ``(a, b)`` closer than ``radius`` (m), and their distances."""
+    pairs = tree.query_pairs(radius, output_type="ndarray")
+    a, b = pairs[:, 0], pairs[:, 1]
+    return a, b, np.linalg.norm(tree.data[a] - tree.data[b], axis=1)
+
+
+def _nearest_other(tree: Any, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance (m) to, and index of, each agent's nearest other agent."""
+    d, idx = tree.query(positions, k=2)
+    self_first = idx[:, 0] == np.arange(len(positions))
+    column = np.where(self_first, 1, 0)
+    rows = np.arange(len(positions))
+    return d[rows, column], idx[rows, column]
+
+
+def check_placement(positions: np.ndarray, followers: Sequence[Follower]) -> None:
+    """Raise :class:`PlacementError` listing every problem, if there is any."""
+    problems = assumption1_problems(positions, followers)
+    if problems:
+        raise PlacementError(problems)
+
+
+def generate_placement(
+    followers: Sequence[Follower],
+    leader_position: Sequence[float] = (0.0, 0.0, 0.0),
+    seed: int = 0,
+    tries: int = 30,
+    planar: bool = False,
+    table: np.ndarray | None = None,
+) -> np.ndarray:
+    """A random placement satisfying Assumption 1, reproducible from ``seed``; O(n).
+
+    The swarm grows outward from the leader like Poisson-disk sampling: each follower in
+    turn is put in its own band (a distance uniform in the middle 90 % of ``inner_radius`` ..
+    ``outer_radius``, a uniformly random direction) around a random *active* agent, the
+    leader for follower 1; a position is kept when no agent lies within the new follower's
+    inner sphere and the new follower lies within no other follower's inner sphere (a hash
+    grid finds the neighbours). An agent around which ``tries`` positions failed stops being
+    active. Each follower senses the agent it was placed by, so the sensing graph is leader
+    semi-connected by construction. With ``planar`` every follower lies in the leader's
+    horizontal plane. ``table`` is the followers' :func:`parameter_table` when the caller
+    has it already. Returns shape ``(n + 1, 3)``.
+    """
+    return placement_tree(followers, leader_position, seed, tries, planar, table)[0]
+
+
+def placement_tree(
+    followers: Sequence[Follower],
+    leader_position: Sequence[float] = (0.0, 0.0, 0.0),
+    seed: int = 0,
+    tries: int = 30,
+    planar: bool = False,
+    table: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`generate_placement` and, per agent, the agent it was placed next to (its
+    parent, in its band; -1 for the leader): a target tree the swarm could start from."""
+    table = parameter_table(followers) if table is None else table
+    leader = np.asarray(leader_position, dtype=float)
+    positions, parents, failed = _grow(table, leader, seed, tries, planar)
+    if failed >= 0:
+        raise PlacementError([f"follower {failed}: no room left for it next to any agent"])
+    return positions, parents
+
+
+@njit(cache=True)
+def _grow(table, leader, seed, tries, planar):
+    np.random.seed(seed)
+    n_agents = table.shape[0]
+    pos = np.zeros((n_agents, 3))
+    pos[0] = leader
+    exclusion = np.zeros(n_agents)
+    for i in range(1, n_agents):
+        exclusion[i] = table[i, INNER] + 0.05 * (table[i, OUTER] - table[i, INNER])
+    inv_cell = 1.0 / max(exclusion.max(), 1e-9)
+    size = 16
+    while size < 2 * n_agents:
+        size *= 2
+    heads = np.full(size, -1, dtype=np.int64)
+    after = np.full(n_agents, -1, dtype=np.int64)
+    parents = np.full(n_agents, -1, dtype=np.int64)
+    _insert(pos, 0, inv_cell, size - 1, heads, after)
+    active = np.zeros(n_agents, dtype=np.int64)
+    n_active = 1
+    for i in range(1, n_agents):
+        margin = 0.05 * (table[i, OUTER] - table[i, INNER])
+        placed = False
+        while n_active > 0 and not placed:
+            slot = np.random.randint(0, n_active)
+            parent = active[slot]
+            for _ in range(tries):
+                gx, gy = np.random.standard_normal(), np.random.standard_normal()
+                gz = 0.0 if planar else np.random.standard_normal()
+                norm = math.sqrt(gx * gx + gy * gy + gz * gz)
+                if norm == 0.0:
+                    continue
+                radius = np.random.uniform(table[i, INNER] + margin, table[i, OUTER] - margin)
+                pos[i, 0] = pos[parent, 0] + radius * gx / norm
+                pos[i, 1] = pos[parent, 1] + radius * gy / norm
+                pos[i, 2] = pos[parent, 2] + radius * gz / norm
+                if _fits(pos, i, exclusion, inv_cell, size - 1, heads, after):
+                    placed = True
+                    break
+            if not placed:
+                n_active -= 1
+                active[slot] = active[n_active]
+        if not placed:
+            return pos, parents, i
+        parents[i] = parent
+        _insert(pos, i, inv_cell, size - 1, heads, after)
+        active[n_active] = i
+        n_active += 1
+    return pos, parents, -1
+
+
+@njit(cache=True)
+def _insert(pos, i, inv_cell, mask, heads, after):
+    b = grid.bucket(
+        grid.cell_index(pos[i, 0], inv_cell),
+        grid.cell_index(pos[i, 1], inv_cell),
+        grid.cell_index(pos[i, 2], inv_cell),
+        mask,
+    )
+    after[i] = heads[b]
+    heads[b] = i
+
+
+@njit(cache=True)
+def _fits(pos, i, exclusion, inv_cell, mask, heads, after):
+    """Whether follower ``i`` at ``pos[i]`` has no agent in its inner sphere and sits in
+    no placed follower's (both widened by the margin)."""
+    cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+    for q in range(27):
+        j = heads[grid.neighbour_bucket(cx, cy, cz, q, mask)]
+        while j >= 0:
+            dx = pos[i, 0] - pos[j, 0]
+            dy = pos[i, 1] - pos[j, 1]
+            dz = pos[i, 2] - pos[j, 2]
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if d <= exclusion[i] or (j > 0 and d <= exclusion[j]):
+                return False
+            j = after[j]
+    return True
+
+
+def _unreachable_from_leader(positions: np.ndarray, table: np.ndarray) -> list[int]:
+    visited = np.zeros(len(positions), dtype=np.bool_)
+    queue = np.zeros(len(positions), dtype=np.int64)
+    leader_semi_connected_grid(table, positions, visited, queue)
+    return [int(i) for i in np.flatnonzero(~visited)]

@@ -1,0 +1,135 @@
+"""The report of a run (what ``report.json`` holds): guarantees, metrics and followers."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..method.guarantees import GUARANTEES, RULES
+from ..method.parameters import PARAMETER_NAMES
+from ..util.version import __version__
+
+if TYPE_CHECKING:  # annotations only
+    from .result import SimulationResult
+
+
+def build_report(result: SimulationResult) -> dict[str, Any]:
+    """The report dict of ``result``; every value is JSON-serialisable."""
+    sc = result.scenario
+    connectivity = result.violations["connectivity"]
+    return {
+        "swarmnav_version": __version__,
+        "scenario": sc.source,
+        "n_followers": sc.n,
+        "leader_speed_bound": sc.leader_speed_bound,
+        "leader_speed": sc.leader_speed,
+        "guarantees_apply": not sc.unsafe,
+        "dt": sc.dt,
+        "duration": sc.duration,
+        "steps": sc.steps,
+        "seed": sc.seed,
+        "record_every": sc.record_every,
+        "graph_every": sc.graph_every or sc.record_every,
+        "placement_generated": sc.placement_generated,
+        "connected_always": connectivity is None,
+        "first_disconnection_time": None if connectivity is None else connectivity.time,
+        "all_followers_selected": bool(np.all(result.targets[1:] >= 0)),
+        "guarantees": {name: _guarantee(result, name) for name in GUARANTEES},
+        "metrics": _metrics_entry(result),
+        "followers": [
+            _follower_entry(result, i, detailed=sc.n <= DETAILED_FOLLOWERS)
+            for i in range(1, sc.n + 1)
+        ],
+        "wall_time_s": result.wall_time,
+    }
+
+
+def _guarantee(result: SimulationResult, name: str) -> dict[str, Any]:
+    violation = result.violations[name]
+    entry: dict[str, Any] = {"held": violation is None, "rule": RULES[name]}
+    maxima = {
+        "distance": result.max_distance_ratio,
+        "speed": result.max_speed_ratio,
+        "acceleration": result.max_accel_ratio,
+    }
+    if name in maxima:
+        entry["max_ratio"] = _finite_max(maxima[name][1:])
+    if name == "distance":
+        entry["min_distance"] = _finite_min(result.min_distance[1:])
+    entry["first_violation"] = None if violation is None else _violation_entry(result, name)
+    return entry
+
+
+def _violation_entry(result: SimulationResult, name: str) -> dict[str, Any]:
+    v = result.violations[name]
+    assert v is not None
+    entry: dict[str, Any] = {"time": v.time, "follower": v.follower}
+    if name == "distance" and v.follower is not None:
+        f = result.scenario.followers[v.follower - 1]
+        entry["distance"] = v.value
+        entry["limit"] = (
+            f"sensing_radius = {f.sensing_radius:g} m"
+            if v.value > f.sensing_radius
+            else f"min_radius = {f.min_radius:g} m"
+        )
+    elif name in ("speed", "acceleration"):
+        entry["ratio"] = v.value
+    return entry
+
+
+def _metrics_entry(result: SimulationResult) -> dict[str, Any] | None:
+    """Extremes of the swarm metrics over the frames where they were evaluated."""
+    if result.min_pair_distance is None:
+        return None
+    evaluated = np.isfinite(np.asarray(result.min_pair_distance))
+    if not evaluated.any():
+        return None
+    gaps = np.asarray(result.min_pair_distance)
+    closest = int(np.nanargmin(gaps))
+    return {
+        "frames_evaluated": int(evaluated.sum()),
+        "every_frames": result.scenario.metrics_period,
+        "min_algebraic_connectivity": float(np.nanmin(result.algebraic_connectivity)),
+        "max_components": int(np.nanmax(result.components)),
+        "max_tree_depth": int(np.nanmax(result.tree_depth)),
+        "min_pair_distance": float(gaps[closest]),
+        "min_pair_distance_time": float(result.times[closest]),
+    }
+
+
+DETAILED_FOLLOWERS = 1000
+"""Up to this many followers, each report entry also repeats its parameters and gains."""
+
+
+def _follower_entry(result: SimulationResult, i: int, detailed: bool) -> dict[str, Any]:
+    follower = result.scenario.followers[i - 1]
+    target = int(result.targets[i])
+    entry = {
+        "number": i,
+        "target": None if target < 0 else ("leader" if target == 0 else target),
+        "t_select": _number(result.t_select[i]),
+        "max_distance_ratio": _number(result.max_distance_ratio[i]),
+        "min_distance": _number(result.min_distance[i]),
+        "max_speed_ratio": float(result.max_speed_ratio[i]),
+        "max_accel_ratio": float(result.max_accel_ratio[i]),
+    }
+    if detailed:
+        entry["parameters"] = {name: getattr(follower, name) for name in PARAMETER_NAMES}
+        entry["gains"] = vars(follower.gains)
+    return entry
+
+
+def _number(value: float) -> float | None:
+    return None if not math.isfinite(value) else float(value)
+
+
+def _finite_max(values: np.ndarray) -> float | None:
+    finite = values[np.isfinite(values)]
+    return float(finite.max()) if len(finite) else None
+
+
+def _finite_min(values: np.ndarray) -> float | None:
+    finite = values[np.isfinite(values)]
+    return float(finite.min()) if len(finite) else None

@@ -1,0 +1,2 @@
+"""Scenarios: the file schema, scenario files, swarm tables, random swarms and
+leader paths, the built-ins."""

@@ -1,0 +1,298 @@
+"""Scenarios: the swarm, its placement, the leader's motion and the simulation settings.
+
+A scenario comes from a TOML file or a built-in (by name). Files are checked against a strict
+schema (unknown keys are errors), then against the method's rules; any failure raises
+:class:`ScenarioError` naming the file, the field and the rule.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..method.leader import LeaderPath, from_segments, from_waypoints
+from ..method.parameters import Follower, parameter_table, table_leader_speed_bound
+from ..method.placement import assumption1_problems, generate_placement
+from ..util.compare import dataclass_equal
+from ..util.errors import ParameterError, PlacementError, ScenarioError
+from ..util.strict import validated
+from ..util.toml import parse_toml, read_text
+from .random_swarm import random_followers
+from .schema import (
+    MAX_COORDINATE,
+    SPEED_TOLERANCE,
+    FollowerSource,
+    FollowerTable,
+    LeaderTable,
+    ScenarioFile,
+    TablesOnly,
+)
+from .swarm_table import read_swarm
+
+SMALL_SWARM = 48
+"""Swarms up to this many followers get their metrics at every recorded frame by default."""
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A complete, validated scenario.
+
+    ``positions`` (m, shape (n + 1, 3)) has the leader in row 0. ``leader_speed`` (m/s) is the
+    leader's fastest segment; ``unsafe`` is true when it exceeds the bound and the scenario
+    allowed it, in which case the guarantees do not apply.
+    """
+
+    __eq__ = dataclass_equal
+
+    followers: tuple[Follower, ...]
+    positions: np.ndarray
+    leader: LeaderPath
+    dt: float
+    duration: float
+    seed: int = 0
+    record_every: int = 100
+    graph_every: int | None = None
+    metrics_every: int | None = None
+    allow_unsafe: bool = False
+    source: str = "<scenario>"
+    description: str = ""
+    placement_generated: bool = False
+
+    @property
+    def n(self) -> int:
+        """Number of followers."""
+        return len(self.followers)
+
+    @property
+    def steps(self) -> int:
+        """Number of Euler steps: ``duration / dt``, rounded up past rounding noise."""
+        return max(1, math.ceil(self.duration / self.dt - 1e-9))
+
+    @cached_property
+    def table(self) -> np.ndarray:
+        """The followers as a parameter table
+        (:func:`swarmnav.method.parameters.parameter_table`)."""
+        return parameter_table(self.followers)
+
+    @property
+    def leader_speed_bound(self) -> float:
+        """``U_leader = min_i V_i`` (m/s)."""
+        return table_leader_speed_bound(self.table)
+
+    @property
+    def leader_speed(self) -> float:
+        """The leader's top speed (m/s)."""
+        return self.leader.max_speed
+
+    @property
+    def metrics_period(self) -> int:
+        """Recorded frames between evaluations of the swarm metrics (0: never).
+
+        ``metrics_every`` if given; else every frame for small swarms, and for large ones a
+        period that keeps the metrics' cost (O(n log n) per evaluation) near a tenth of the
+        simulation's (O(n) per step): ``ceil(4000 / record_every)`` frames.
+        """
+        if self.metrics_every is not None:
+            return self.metrics_every
+        if self.n <= SMALL_SWARM:
+            return 1
+        return max(1, math.ceil(4000 / self.record_every))
+
+    @property
+    def unsafe(self) -> bool:
+        """Whether the leader goes faster than the bound (the guarantees do not apply)."""
+        return self.leader_speed > self.leader_speed_bound * (1.0 + SPEED_TOLERANCE)
+
+    def with_changes(self, **changes: Any) -> Scenario:
+        """A copy with some fields replaced (not re-validated)."""
+        return replace(self, **changes)
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios."""
+    folder = resources.files("swarmnav.scenario") / "builtin"
+    return sorted(
+        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
+    )
+
+
+def load_scenario(path_or_name: str | Path, check_placement: bool = True) -> Scenario:
+    """Load a scenario from a TOML file or a built-in name (see :func:`builtin_names`).
+
+    With ``check_placement=False`` a placement that breaks Assumption 1 is accepted (use
+    :func:`swarmnav.assumption1_problems` to list what is wrong); the guarantees need it.
+    """
+    text, source = scenario_text(path_or_name)
+    return parse_scenario(text, source, check_placement)
+
+
+def scenario_text(path_or_name: str | Path) -> tuple[str, str]:
+    """The TOML text of a scenario file or built-in, and the name errors should use."""
+    path = Path(path_or_name)
+    name = str(path_or_name)
+    if path.is_file():
+        return read_text(path), name
+    if name in builtin_names():
+        return (resources.files("swarmnav.scenario") / "builtin" / f"{name}.toml").read_text(), name
+    if path.is_dir():
+        raise ScenarioError(name, "", "is a folder, not a scenario file")
+    if path.suffix or path.parent != Path("."):
+        raise ScenarioError(str(path), "", "no such file")
+    raise ScenarioError(
+        name, "", f"no such file or built-in scenario (built-ins: {', '.join(builtin_names())})"
+    )
+
+
+def scenario_dict(path_or_name: str | Path) -> tuple[dict[str, Any], str]:
+    """A scenario file or built-in parsed to a plain dict (not validated), and its source
+    name; change it and pass it to :func:`scenario_from_dict`."""
+    text, source = scenario_text(path_or_name)
+    return parse_toml(text, source), source
+
+
+def parse_scenario(text: str, source: str = "<scenario>", check_placement: bool = True) -> Scenario:
+    """Parse and validate a scenario from TOML text; ``source`` names it in errors."""
+    return scenario_from_dict(parse_toml(text, source), source, check_placement)
+
+
+def scenario_from_dict(
+    data: dict[str, Any],
+    source: str = "<scenario>",
+    check_placement: bool = True,
+    base_dir: str | Path | None = None,
+) -> Scenario:
+    """Validate a scenario given as the dict a TOML file parses to.
+
+    ``base_dir`` is where a ``[followers] file`` is looked for when its path is relative
+    (default: the folder of ``source`` if it is a file, else the working folder).
+    """
+    spec = _validated(data, source)
+    if base_dir is None:
+        base_dir = Path(source).parent if Path(source).is_file() else Path(".")
+    followers, given = _swarm(spec, source, Path(base_dir))
+    table = parameter_table(followers)
+    bound = table_leader_speed_bound(table)
+    leader = _leader(spec.leader, bound, source)
+    allow_unsafe = spec.allow_unsafe or spec.leader.allow_unsafe or spec.simulation.allow_unsafe
+    if leader.max_speed > bound * (1.0 + SPEED_TOLERANCE) and not allow_unsafe:
+        raise ScenarioError(
+            source,
+            "leader.speed",
+            f"{leader.max_speed:.6g} m/s exceeds the leader speed bound U_leader = min V_i = "
+            f"{bound:.6g} m/s (set allow_unsafe = true to run outside the guarantees)",
+        )
+    positions, generated = _positions(spec, followers, table, given, source, check_placement)
+    scenario = Scenario(
+        followers=followers,
+        positions=positions,
+        leader=leader,
+        dt=spec.simulation.dt,
+        duration=spec.simulation.duration,
+        seed=spec.simulation.seed,
+        record_every=spec.simulation.record_every,
+        graph_every=spec.simulation.graph_every,
+        metrics_every=spec.simulation.metrics_every,
+        allow_unsafe=allow_unsafe,
+        source=source,
+        description=spec.description or "",
+        placement_generated=generated,
+    )
+    scenario.__dict__["table"] = table  # the cached property, already computed
+    return scenario
+
+
+def _validated(data: dict[str, Any], source: str) -> ScenarioFile:
+    """The schema check. A ``[followers]`` table (a file or a generator) and
+    ``[[followers]]`` tables are told apart first, so errors point into the form used."""
+    followers = data.get("followers") if isinstance(data, dict) else None
+    if not isinstance(followers, dict):
+        return validated(TablesOnly, data, source)
+    validated(FollowerSource, followers, source, prefix=("followers",))
+    return validated(ScenarioFile, data, source)
+
+
+def _swarm(
+    spec: ScenarioFile, source: str, base_dir: Path
+) -> tuple[tuple[Follower, ...], np.ndarray | None]:
+    """The followers and, if every one has a position, their positions (n, 3)."""
+    if isinstance(spec.followers, list):
+        given = [t.position is not None for t in spec.followers]
+        if any(given) and not all(given):
+            missing = given.index(False) + 1
+            raise ScenarioError(
+                source,
+                f"follower {missing}: position",
+                "missing while other followers have one (give every follower a position or none)",
+            )
+        positions = np.array([t.position for t in spec.followers]) if all(given) else None
+        return _followers(spec.followers, source), positions
+    if spec.followers.file is not None:
+        path = Path(spec.followers.file)
+        return read_swarm(path if path.is_absolute() else base_dir / path)
+    generator = spec.followers.random
+    assert generator is not None
+    seed = spec.simulation.seed if generator.seed is None else generator.seed
+    try:
+        ranges = {name: (lo, hi) for name, (lo, hi) in generator.ranges.items()}
+        return tuple(random_followers(generator.n, seed=seed, **ranges)), None
+    except ParameterError as error:
+        raise ScenarioError(source, f"followers.random.ranges.{error.field}", error.rule) from None
+
+
+def _followers(tables: Sequence[FollowerTable], source: str) -> tuple[Follower, ...]:
+    followers = []
+    for number, table in enumerate(tables, start=1):
+        try:
+            followers.append(Follower(**table.model_dump(exclude={"position"})))
+        except ParameterError as error:
+            raise ScenarioError(source, f"follower {number}: {error.field}", error.rule) from None
+    return tuple(followers)
+
+
+def _leader(table: LeaderTable, bound: float, source: str) -> LeaderPath:
+    speed = table.speed if table.speed is not None else bound
+    try:
+        if table.segments is not None:
+            pairs = [(s.until, s.direction) for s in table.segments]
+            return from_segments(table.position, speed, pairs)
+        return from_waypoints(table.position, speed, table.waypoints or [])
+    except ParameterError as error:
+        raise ScenarioError(source, f"leader.{error.field}", error.rule) from None
+
+
+def _positions(
+    spec: ScenarioFile,
+    followers: Sequence[Follower],
+    table: np.ndarray,
+    given: np.ndarray | None,
+    source: str,
+    check: bool,
+) -> tuple[np.ndarray, bool]:
+    if given is None:
+        try:
+            placement = generate_placement(
+                followers, spec.leader.position, spec.simulation.seed, table=table
+            )
+        except PlacementError as error:
+            raise ScenarioError(source, "followers", str(error)) from None
+        return placement, True
+    positions = np.vstack([np.asarray(spec.leader.position, dtype=float), given])
+    if np.abs(positions).max() > MAX_COORDINATE:
+        raise ScenarioError(source, "followers", f"positions must lie within {MAX_COORDINATE:g} m")
+    problems = assumption1_problems(positions, followers, table) if check else []
+    if problems:
+        raise ScenarioError(source, "followers", "Assumption 1 violated: " + summarize(problems))
+    return positions, False
+
+
+def summarize(problems: Sequence[str], limit: int = 5) -> str:
+    """The first ``limit`` problems joined in one line, and how many more there are."""
+    shown = "; ".join(problems[:limit])
+    return shown + (f"; and {len(problems) - limit} more" if len(problems) > limit else "")

@@ -1,0 +1,103 @@
+"""The strict schema of scenario files: every table and key, with its type and range.
+
+The method's rules (the radii's order, Assumption 1, the leader bound) are checked after the
+schema, in :mod:`.scenario`.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import Field, create_model, model_validator
+
+from ..method.parameters import PARAMETER_NAMES
+from ..util.strict import Strict
+
+SPEED_TOLERANCE = 1e-9
+"""Relative slack allowed above the leader bound (so a bound typed in full is accepted)."""
+
+
+MAX_COORDINATE = 1e9
+"""Largest coordinate accepted (m): beyond it, positions are not physical."""
+
+
+Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+
+
+Vector3 = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
+
+
+PositiveFloat = Annotated[float, Field(gt=0.0)]
+
+
+PositiveInt = Annotated[int, Field(gt=0)]
+
+
+class SimulationTable(Strict):
+    dt: PositiveFloat
+    duration: PositiveFloat
+    seed: Annotated[int, Field(ge=0)] = 0
+    record_every: PositiveInt = 100
+    graph_every: PositiveInt | None = None
+    metrics_every: Annotated[int, Field(ge=0)] | None = None
+    allow_unsafe: bool = False
+
+
+class SegmentTable(Strict):
+    until: PositiveFloat
+    direction: Vector3
+
+
+class LeaderTable(Strict):
+    position: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    speed: PositiveFloat | None = None
+    segments: list[SegmentTable] | None = None
+    waypoints: list[Vector3] | None = None
+    allow_unsafe: bool = False
+
+    @model_validator(mode="after")
+    def _one_motion(self) -> LeaderTable:
+        if (self.segments is None) == (self.waypoints is None):
+            raise ValueError("give exactly one of 'segments' or 'waypoints'")
+        return self
+
+
+FollowerTable = create_model(
+    "FollowerTable",
+    __base__=Strict,
+    __doc__="One ``[[followers]]`` table: the eight parameters and an optional position.",
+    **{name: (float, ...) for name in PARAMETER_NAMES},
+    position=(Vector3 | None, None),
+)
+
+
+class RandomFollowers(Strict):
+    n: Annotated[int, Field(gt=0, le=10_000_000)]
+    seed: Annotated[int, Field(ge=0)] | None = None
+    ranges: dict[str, Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
+        default_factory=dict
+    )
+
+
+class FollowerSource(Strict):
+    file: str | None = None
+    random: RandomFollowers | None = None
+
+    @model_validator(mode="after")
+    def _one_source(self) -> FollowerSource:
+        if (self.file is None) == (self.random is None):
+            raise ValueError("give exactly one of 'file' or 'random'")
+        return self
+
+
+class ScenarioFile(Strict):
+    simulation: SimulationTable
+    leader: LeaderTable
+    followers: Annotated[list[FollowerTable], Field(min_length=1)] | FollowerSource
+    allow_unsafe: bool = False
+    name: str | None = None
+    description: str | None = None
+
+
+class TablesOnly(ScenarioFile):
+    followers: Annotated[list[FollowerTable], Field(min_length=1)]  # type: ignore[assignment]

@@ -1,0 +1,115 @@
+"""One sweep run as one table row: the report's figures, flattened, plus swarm geometry.
+
+Columns (units): ``n_followers``; ``leader_speed_bound`` and ``leader_speed`` (m/s);
+``speed_factor`` (leader speed / bound); ``guarantees_apply``; ``held`` (every guarantee);
+``connected_always``; ``first_disconnection_time`` (s, NaN if never); ``all_followers_selected``;
+for ``distance``, ``speed`` and ``acceleration``: ``*_held``, ``*_max_ratio`` (max ``r/rho``,
+``|u|/U_leader``, ``|du/dt|/A``) and ``*_first_violation`` (s, NaN if never);
+``distance_min`` (m, closest any follower came to its target); ``min_agent_distance`` (m,
+closest pair of agents, leader included, over the recorded frames); ``extent_mean``,
+``extent_max`` and ``extent_final`` (m, the swarm extent: the largest follower distance from
+the followers' centroid, averaged over the frames, its maximum, and at the last frame);
+``sim_time_s`` (s, time in :func:`swarmnav.simulate`). Scalar entries of a report ``metrics``
+table, when there is one, become ``metrics.NAME`` columns.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..frames.metrics import min_pair_distance
+from ..results.result import SimulationResult
+
+RATIOS = ("distance", "speed", "acceleration")
+FIGURE_DTYPES: dict[str, str] = {
+    "n_followers": "Int64",
+    "leader_speed_bound": "float64",
+    "leader_speed": "float64",
+    "speed_factor": "float64",
+    "guarantees_apply": "boolean",
+    "held": "boolean",
+    "connected_always": "boolean",
+    "first_disconnection_time": "float64",
+    "all_followers_selected": "boolean",
+    **{
+        f"{name}_{what}": dtype
+        for name in RATIOS
+        for what, dtype in (("held", "boolean"), ("max_ratio", "float64"))
+    },
+    **{f"{name}_first_violation": "float64" for name in RATIOS},
+    "distance_min": "float64",
+    "min_agent_distance": "float64",
+    "extent_mean": "float64",
+    "extent_max": "float64",
+    "extent_final": "float64",
+    "sim_time_s": "float64",
+}
+
+
+def result_row(result: SimulationResult) -> dict[str, Any]:
+    """The figures of one run (see the module docstring), JSON-like scalars only."""
+    report = result.report
+    guarantees = report["guarantees"]
+    row: dict[str, Any] = {
+        "n_followers": report["n_followers"],
+        "leader_speed_bound": report["leader_speed_bound"],
+        "leader_speed": report["leader_speed"],
+        "speed_factor": report["leader_speed"] / report["leader_speed_bound"],
+        "guarantees_apply": report["guarantees_apply"],
+        "held": all(entry["held"] for entry in guarantees.values()),
+        "connected_always": report["connected_always"],
+        "first_disconnection_time": _float(report["first_disconnection_time"]),
+        "all_followers_selected": report["all_followers_selected"],
+        "distance_min": _float(guarantees["distance"]["min_distance"]),
+    }
+    for name in RATIOS:
+        entry = guarantees[name]
+        row[f"{name}_held"] = entry["held"]
+        row[f"{name}_max_ratio"] = _float(entry["max_ratio"])
+        first = entry["first_violation"]
+        row[f"{name}_first_violation"] = math.nan if first is None else first["time"]
+    row["min_agent_distance"] = closest_pair(result)
+    row["extent_mean"], row["extent_max"], row["extent_final"] = swarm_extent(result.positions)
+    row["sim_time_s"] = result.wall_time
+    row.update(_metrics(report))
+    return row
+
+
+def _float(value: float | None) -> float:
+    return math.nan if value is None else float(value)
+
+
+def _metrics(report: dict[str, Any]) -> dict[str, Any]:
+    metrics = report.get("metrics")
+    if not isinstance(metrics, dict):
+        return {}
+    return {  # as floats, so a failed run's missing values (NaN) keep the column's type
+        f"metrics.{name}": _float(value)
+        for name, value in metrics.items()
+        if (isinstance(value, (int, float)) and not isinstance(value, bool)) or value is None
+    }
+
+
+def swarm_extent(positions: np.ndarray) -> tuple[float, float, float]:
+    """The swarm extent (m): the largest distance of a follower from the followers' centroid,
+    from frames ``positions`` (F, n+1, 3; leader in column 0), as its mean over the frames,
+    its maximum and its value at the last frame."""
+    followers = positions[:, 1:, :]
+    if followers.shape[0] == 0 or followers.shape[1] == 0:
+        return math.nan, math.nan, math.nan
+    centroid = followers.mean(axis=1, keepdims=True)
+    extent = np.linalg.norm(followers - centroid, axis=2).max(axis=1)
+    return float(extent.mean()), float(extent.max()), float(extent[-1])
+
+
+def closest_pair(result: SimulationResult) -> float:
+    """Smallest distance (m) between any two agents over the recorded frames: the run's own
+    ``min_pair_distance`` metric where it was evaluated at every frame, else computed."""
+    evaluated = result.min_pair_distance
+    if evaluated is not None and len(evaluated) and np.isfinite(evaluated).all():
+        return float(np.min(evaluated))
+    gaps = [min_pair_distance(frame) for frame in np.asarray(result.positions)]
+    return float(np.nanmin(gaps)) if gaps and not np.isnan(gaps).all() else math.nan

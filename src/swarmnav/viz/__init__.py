@@ -1,0 +1,1 @@
+"""Seeing a run: figures (matplotlib), the offline viewer page (Plotly), animations (MP4/GIF)."""

@@ -1,0 +1,358 @@
+"""The figures of the paper's Fig. 5, drawn from a run's result
+(:class:`~swarmnav.results.result.SimulationResult`).
+
+Every function draws on ``ax`` (a new figure when None) and returns the matplotlib
+:class:`~matplotlib.figure.Figure`. Only the object-oriented API is used, and figures are
+built as plain :class:`~matplotlib.figure.Figure` objects, so no GUI backend is needed and
+nothing is kept in pyplot's global state.
+
+Symbols: follower ``i`` is agent ``i`` (the leader is agent 0), ``r_i`` the distance (m) to its
+target, ``rho_i`` its ``sensing_radius`` (m), ``u_i`` its velocity (m/s), ``A_i`` its
+``max_accel`` (m/s^2), ``U_leader`` the leader speed bound (m/s, eq. 2) and ``theta_i`` the
+angle (rad in the result, degrees on the plot) from the world "up" ``e_z`` to the direction of
+the target. Every follower keeps one colour across all figures.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.axes import Axes
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from ..util.atomic import atomic_path
+from .style import LEGEND_MAX, LINES_MAX, drawn_followers, follower_colors
+
+if TYPE_CHECKING:  # annotations only: the result object is a layer above
+    from ..results.result import SimulationResult
+
+FORMATS = ("png", "svg", "pdf")
+_FIGSIZE = (7.5, 4.0)
+
+
+def _axes(ax: Axes | None, projection: str | None = None) -> tuple[Figure, Axes]:
+    """``ax`` and its figure, or a new constrained-layout figure with one axes."""
+    if ax is None:
+        fig = Figure(figsize=_FIGSIZE if projection is None else (7.5, 6.0), layout="constrained")
+        ax = fig.add_subplot(projection=projection)
+    return ax.figure, ax
+
+
+def _key(fig: Figure, ax: Axes, n: int) -> None:
+    """A legend outside the axes for ``n <= 10`` followers, else a colour bar 'follower'
+    (no colour bar on indicator figures drawn as a summary band)."""
+    if n <= LEGEND_MAX or (n > LINES_MAX and ax.name != "3d"):
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
+        return
+    mappable = ScalarMappable(Normalize(1, n), colormaps["viridis"])
+    shrink = 0.7 if ax.name == "3d" else 1.0
+    ticks = MaxNLocator(integer=True)
+    fig.colorbar(mappable, ax=ax, label="follower", pad=0.02, shrink=shrink, ticks=ticks)
+    pairs = zip(*ax.get_legend_handles_labels(), strict=True)
+    others = [(h, lab) for h, lab in pairs if not lab.startswith("follower")]
+    if others:  # leader, start, bound: too few to need the outside position
+        ax.legend(*zip(*others, strict=True), loc="upper right", fontsize="small")
+
+
+def _follower_lines(
+    result: SimulationResult, values: np.ndarray, ax: Axes, **style: object
+) -> None:
+    """Plot ``values[:, i]`` against time for every follower ``i``, labelled ``follower i``
+    (or, above :data:`LINES_MAX` followers, a summary band over followers)."""
+    if result.scenario.n > LINES_MAX:
+        _summary_band(result.times, values[:, 1:], ax, **style)
+    else:
+        for i, color in enumerate(follower_colors(result.scenario.n), start=1):
+            ax.plot(result.times, values[:, i], color=color, lw=1.0, label=f"follower {i}", **style)
+    ax.set_xlabel("t [s]")
+    ax.set_xlim(result.times[0], result.times[-1])
+    ax.grid(alpha=0.3)
+
+
+def _summary_band(times: np.ndarray, values: np.ndarray, ax: Axes, **style: object) -> None:
+    """Median, 5-95 % band and min/max envelope over followers (``values`` (F, n)) per frame.
+
+    Frames where no follower has a value (NaN) are left blank.
+    """
+    some = np.any(np.isfinite(values), axis=1)
+    stats = np.full((5, len(times)), np.nan)
+    if some.any():
+        stats[:, some] = np.nanpercentile(values[some], [0, 5, 50, 95, 100], axis=1)
+    low, p5, median, p95, high = stats
+    step = "pre" if style.get("drawstyle") == "steps-pre" else None
+    ax.fill_between(
+        times,
+        low,
+        high,
+        color="tab:blue",
+        alpha=0.15,
+        lw=0,
+        step=step,
+        label="min-max over followers",
+    )
+    ax.fill_between(
+        times, p5, p95, color="tab:blue", alpha=0.35, lw=0, step=step, label="5-95 % of followers"
+    )
+    ax.plot(times, median, color="tab:blue", lw=1.2, label="median", **style)
+    ax.plot(times, high, color="tab:red", lw=0.8, label="max", **style)
+
+
+def _ratio_plot(
+    result: SimulationResult,
+    values: np.ndarray,
+    ylabel: str,
+    title: str,
+    ax: Axes | None,
+    **style: object,
+) -> Figure:
+    """A dimensionless indicator per follower against time, with its bound 1 dashed."""
+    fig, ax = _axes(ax)
+    _follower_lines(result, values, ax, **style)
+    ax.axhline(1.0, color="black", ls="--", lw=1.0, label="bound 1")
+    finite = values[:, 1:][np.isfinite(values[:, 1:])]
+    top = max(1.0, float(finite.max())) if finite.size else 1.0
+    ax.set_ylim(-0.02 * top, 1.08 * top)  # a follower at rest (ratio 0) stays visible
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    _key(fig, ax, result.scenario.n)
+    return fig
+
+
+def plot_trajectories(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Fig. 5(a): 3D trajectories (m) of every agent.
+
+    The leader is a thick black line, followers use their colours; every start point is a
+    circle. Above :data:`LINES_MAX` followers only an evenly spread subset is drawn as lines.
+    ``ax``, when given, must be a 3D axes. Axis scales are equal unless one extent is under a
+    quarter of the largest (then that axis is stretched, so flat paths stay readable).
+    """
+    fig, ax = _axes(ax, projection="3d")
+    p = result.positions
+    colors = follower_colors(result.scenario.n)
+    for i in drawn_followers(result.scenario.n):
+        ax.plot(*p[:, i].T, color=colors[i - 1], lw=1.0, label=f"follower {i}")
+    ax.plot(*p[:, 0].T, color="black", lw=2.5, label="leader")
+    ax.scatter(
+        *p[0, 1:].T, c=colors, s=18 if result.scenario.n <= LINES_MAX else 4, depthshade=False
+    )
+    ax.scatter(*p[0, 0], color="black", s=30, depthshade=False)
+    ax.scatter([], [], [], facecolor="none", edgecolor="gray", label="start")
+    _equalish(ax, p.reshape(-1, 3))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title("Trajectories")
+    _key(fig, ax, result.scenario.n)
+    return fig
+
+
+def _equalish(ax: Axes, points: np.ndarray) -> None:
+    """Limits around ``points`` (m) with a box aspect proportional to the data extents."""
+    finite = points[np.all(np.isfinite(points), axis=1)]
+    lo, hi = finite.min(axis=0), finite.max(axis=0)
+    span = np.maximum(hi - lo, 1e-9)
+    span = np.maximum(span, 0.25 * span.max())
+    mid = (lo + hi) / 2
+    half = 0.52 * span
+    ax.set_xlim(mid[0] - half[0], mid[0] + half[0])
+    ax.set_ylim(mid[1] - half[1], mid[1] + half[1])
+    ax.set_zlim(mid[2] - half[2], mid[2] + half[2])
+    ax.set_box_aspect(tuple(span), zoom=0.9)
+
+
+def plot_distance_ratio(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Fig. 5(b): distance indicator ``r_i / rho_i`` (dimensionless) against time (s).
+
+    ``r_i`` (m) is the distance to the target, ``rho_i`` the ``sensing_radius`` (m); a line
+    starts when its follower selects a target. Staying under the dashed bound 1 means the
+    target is always sensed.
+    """
+    return _ratio_plot(
+        result,
+        result.distance_ratio,
+        r"$r_i/\rho_i$  (dimensionless)",
+        r"Distance indicator $r_i/\rho_i$",
+        ax,
+    )
+
+
+def plot_speed_ratio(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Fig. 5(c): speed indicator ``|u_i| / U_leader`` (dimensionless) against time (s).
+
+    ``|u_i|`` (m/s) is the follower's speed, ``U_leader`` (m/s) the leader speed bound
+    ``result.scenario.leader_speed_bound``; the dashed bound is 1.
+    """
+    return _ratio_plot(
+        result,
+        result.speed_ratio,
+        r"$|u_i|/U_\mathrm{leader}$  (dimensionless)",
+        rf"Speed indicator ($U_\mathrm{{leader}}$ = {result.scenario.leader_speed_bound:.4g} m/s)",
+        ax,
+    )
+
+
+def plot_accel_ratio(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Fig. 5(d): acceleration indicator ``|du_i/dt| / A_i`` (dimensionless) against time (s).
+
+    Draws ``result.accel_peak_ratio``: at each frame the largest ratio over every step since the
+    previous frame (``|du_i/dt|`` in m/s^2, ``A_i`` the ``max_accel`` in m/s^2), as steps over
+    that interval, so a peak between frames still shows. The dashed bound is 1.
+    """
+    return _ratio_plot(
+        result,
+        result.accel_peak_ratio,
+        r"$|\dot{u}_i|/A_i$  (dimensionless, peak per frame)",
+        r"Acceleration indicator $|\dot{u}_i|/A_i$",
+        ax,
+        drawstyle="steps-pre",
+    )
+
+
+def plot_theta(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Fig. 5(e): ``theta_i`` in degrees (0..180) against time (s).
+
+    ``theta_i`` is the angle from the world "up" ``e_z`` to the direction of the target
+    (0: target straight above, 180: straight below); undefined (no line) before selection.
+    """
+    fig, ax = _axes(ax)
+    _follower_lines(result, np.degrees(result.theta), ax)
+    ax.set_ylim(0.0, 180.0)
+    ax.set_yticks(np.arange(0.0, 181.0, 30.0))
+    ax.set_ylabel(r"$\theta_i$ [deg]")
+    ax.set_title(r"Angle $\theta_i$ from $e_z$ to the target")
+    _key(fig, ax, result.scenario.n)
+    return fig
+
+
+def plot_swarm_metrics(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """Swarm metrics against time (s): four stacked panels sharing the time axis.
+
+    Algebraic connectivity ``lambda_2`` of the mutual sensing graph (dimensionless; 0 when
+    disconnected), the number of its connected components, the depth of the target tree
+    (links) and the smallest distance between any two agents (m; the smallest ``min_radius``
+    ``rho'''`` of the followers is dashed for scale). Frames where the mutual sensing graph is
+    split are shaded red. See :mod:`swarmnav.frames.metrics`. ``ax``, when given, is replaced by the
+    four panels in its place in the figure.
+    """
+    from ..frames.metrics import METRIC_LABELS, METRIC_NAMES, result_metrics
+
+    if ax is None:
+        fig = Figure(figsize=(7.5, 7.5), layout="constrained")
+        grid = fig.add_gridspec(len(METRIC_NAMES), 1)
+    else:
+        fig, grid = ax.figure, ax.get_subplotspec().subgridspec(len(METRIC_NAMES), 1)
+        ax.remove()
+    values = result_metrics(result)
+    evaluated = np.isfinite(values["components"])  # large swarms: every few frames only
+    times = np.asarray(result.times)[evaluated]
+    values = {name: v[evaluated] for name, v in values.items()}
+    split = values["components"] > 1
+    panels = []
+    for row, name in enumerate(METRIC_NAMES):
+        panel = fig.add_subplot(grid[row], sharex=panels[0] if panels else None)
+        panels.append(panel)
+        panel.plot(times, values[name], color="tab:blue", lw=1.2, drawstyle="steps-post")
+        title, label = METRIC_LABELS[name]
+        panel.set_title(title, fontsize="small", loc="left")
+        panel.set_ylabel(label)
+        panel.grid(alpha=0.3)
+        if split.any():
+            _shade(panel, times, split)
+        if name in ("components", "tree_depth"):
+            panel.yaxis.set_major_locator(MaxNLocator(integer=True))
+        panel.set_ylim(bottom=0.0, top=max(1.0, 1.1 * float(np.nanmax(values[name]))))
+        panel.tick_params(labelbottom=row == len(METRIC_NAMES) - 1)
+    smallest = min(f.min_radius for f in result.scenario.followers)
+    panels[-1].axhline(
+        smallest, color="black", ls="--", lw=1.0, label=rf"smallest $\rho'''$ = {smallest:g} m"
+    )
+    panels[-1].legend(loc="upper right", fontsize="small")
+    panels[-1].set_xlabel("t [s]")
+    panels[0].set_xlim(result.times[0], result.times[-1])
+    fig.suptitle("Swarm metrics")
+    return fig
+
+
+def _shade(ax: Axes, times: np.ndarray, where: np.ndarray) -> None:
+    """Shade the frames where ``where`` holds (each until the next frame) in light red."""
+    ax.fill_between(
+        times,
+        0,
+        1,
+        where=where,
+        step="post",
+        color="tab:red",
+        alpha=0.15,
+        lw=0,
+        transform=ax.get_xaxis_transform(),
+        label="sensing graph split",
+    )
+
+
+PlotFunction = Callable[["SimulationResult", "Axes | None"], "Figure"]
+
+FIGURES: dict[str, PlotFunction] = {
+    "trajectories": plot_trajectories,
+    "distance_ratio": plot_distance_ratio,
+    "speed_ratio": plot_speed_ratio,
+    "accel_ratio": plot_accel_ratio,
+    "theta": plot_theta,
+    "swarm_metrics": plot_swarm_metrics,
+}
+"""Figure name -> plotting function: the paper's Fig. 5(a) to 5(e), then the swarm metrics."""
+
+FILE_STEMS = {
+    "trajectories": "fig5a_trajectories",
+    "distance_ratio": "fig5b_distance_ratio",
+    "speed_ratio": "fig5c_speed_ratio",
+    "accel_ratio": "fig5d_accel_ratio",
+    "theta": "fig5e_theta",
+    "swarm_metrics": "fig6_swarm_metrics",
+}
+"""Figure name -> file name without extension."""
+
+
+def plot_all(result: SimulationResult) -> dict[str, Figure]:
+    """Every figure of :data:`FIGURES`, by name (what ``SimulationResult.plot()`` returns)."""
+    return {name: plot(result, None) for name, plot in FIGURES.items()}
+
+
+def write_figures(
+    result: SimulationResult, out_dir: str | os.PathLike[str], fmt: str = "png", dpi: int = 150
+) -> list[Path]:
+    """Write every figure of :data:`FIGURES` into ``out_dir`` as ``<stem>.<fmt>``
+    (:data:`FILE_STEMS`: ``fig5a_trajectories`` ... ``fig6_swarm_metrics``).
+
+    ``fmt`` is ``png``, ``svg`` or ``pdf``; ``dpi`` applies to raster output. ``out_dir`` is
+    created if missing. Each file is written under a temporary name in ``out_dir`` and then
+    renamed over the final one, so no half-written figure ever exists. Returns the paths in
+    :data:`FIGURES` order.
+    """
+    if fmt not in FORMATS:
+        raise ValueError(f"fmt must be one of {', '.join(FORMATS)}, not {fmt!r}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, plot in FIGURES.items():
+        path = out / f"{FILE_STEMS[name]}.{fmt}"
+        fig = plot(result, None)
+        try:
+            _save_atomically(fig, path, fmt, dpi)
+        finally:
+            fig.clear()
+        paths.append(path)
+    return paths
+
+
+def _save_atomically(fig: Figure, path: Path, fmt: str, dpi: int) -> None:
+    """Save ``fig`` under a temporary name beside ``path``, then rename it onto ``path``."""
+    with atomic_path(path) as temporary:
+        fig.savefig(temporary, format=fmt, dpi=dpi)
