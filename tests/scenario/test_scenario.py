@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from scenario_data import DELETE, TABLE_1, changed, table_1_row
+from helpers import DELETE, TABLE_1, changed, table_1_row
 
 import swarmnav
 from swarmnav.method.placement import assumption1_problems, generate_placement

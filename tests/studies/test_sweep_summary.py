@@ -4,15 +4,14 @@ writer used to export a run's scenario."""
 from __future__ import annotations
 
 import math
-import os
 import subprocess
-import sys
 import tomllib
 from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import COMMAND, ENV
 
 from swarmnav.scenario.scenario import scenario_dict
 from swarmnav.studies.rows import closest_pair, swarm_extent
@@ -26,9 +25,6 @@ from swarmnav.studies.summary import (
     write_summary,
 )
 from swarmnav.util.toml import dumps
-
-COMMAND = [sys.executable, "-m", "swarmnav"]
-ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
 
 SWEEP = """
 base = "paper"

@@ -8,7 +8,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
-from scenario_data import TABLE_1
+from helpers import TABLE_1
 
 from swarmnav.method.parameters import (
     A_IN,

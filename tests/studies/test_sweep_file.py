@@ -7,23 +7,19 @@ naming the file and the field.
 from __future__ import annotations
 
 import math
-import os
 import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import COMMAND, ENV
 
 from swarmnav.scenario.generators import random_leader_segments
 from swarmnav.scenario.scenario import load_scenario
 from swarmnav.studies.sweep import Sweep, load_sweep_file, run_id
 from swarmnav.studies.sweep_file import sweep_from_dict
 from swarmnav.util.errors import ScenarioError
-
-COMMAND = [sys.executable, "-m", "swarmnav"]
-ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
 
 ISSUE_EXAMPLE = """
 base = "paper"

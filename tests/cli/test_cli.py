@@ -20,13 +20,11 @@ from typing import Any
 
 import numpy as np
 import pytest
-from scenario_data import DELETE, changed, table_1_row
+from helpers import DELETE, changed, run_cli, table_1_row
 
 import swarmnav
 from swarmnav.util.toml import dumps as to_toml
 
-COMMAND = [sys.executable, "-m", "swarmnav"]
-ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
 TIMEOUT = 600  # the first run may compile the engine
 
 FIGURES = ("fig5a", "fig5b", "fig5c", "fig5d", "fig5e", "fig6")
@@ -81,15 +79,7 @@ def write(path: Path, data: dict[str, Any] | str) -> Path:
 
 
 def swarmnav_cli(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [*COMMAND, *map(str, args)],
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=cwd,
-        timeout=TIMEOUT,
-        check=False,
-    )
+    return run_cli(*args, cwd=cwd, timeout=TIMEOUT)
 
 
 def run_all(commands: dict[str, list[str | Path]]) -> dict[str, subprocess.CompletedProcess[str]]:

@@ -12,12 +12,12 @@ import multiprocessing
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
+from helpers import COMMAND, ENV
 
 from swarmnav.engine.driver import simulate
 from swarmnav.studies import runner as sweeprun
@@ -27,9 +27,6 @@ from swarmnav.studies.runner import run_sweep
 from swarmnav.studies.store import RESULTS, TIMING_COLUMNS, load_sweep, part_files
 from swarmnav.studies.sweep import load_sweep_file
 from swarmnav.util.errors import SweepError
-
-COMMAND = [sys.executable, "-m", "swarmnav"]
-ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
 
 SMALL = """
 base = "paper"

@@ -1,0 +1,114 @@
+"""Data and helpers shared by the tests: Table 1 of the paper, scenario-dict editing, and the
+``swarmnav`` command run as a user runs it (a subprocess)."""
+
+from __future__ import annotations
+
+import ast
+import copy
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+from swarmnav.method.parameters import PARAMETER_NAMES
+
+# One list per parameter, one entry per follower 1..10.
+TABLE_1 = {
+    "sensing_radius": [9.0, 6.0, 8.0, 8.0, 7.0, 7.0, 8.0, 8.0, 7.0, 9.0],
+    "outer_radius": [7.0, 4.0, 5.5, 5.5, 5.0, 5.5, 6.0, 5.5, 5.0, 7.5],
+    "inner_radius": [4.0, 3.0, 4.0, 4.5, 3.0, 3.0, 4.0, 3.5, 3.0, 4.0],
+    "min_radius": [2.0, 1.0, 1.5, 2.0, 1.0, 1.5, 2.0, 1.0, 1.0, 2.5],
+    "max_speed": [0.6, 0.7, 0.8, 0.6, 0.7, 0.8, 0.6, 0.7, 0.8, 0.6],
+    "max_accel": [2.0, 2.0, 1.5, 1.5, 2.0, 2.5, 2.0, 1.5, 2.0, 2.5],
+    "k": [0.7, -0.9, 0.5, -0.3, 0.7, 0.1, -0.5, -0.9, 0.3, -0.7],
+    "sigma": [1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0, 1.0, 1.0, -1.0],
+}
+
+
+def table_1_row(number: int) -> dict[str, float]:
+    """Follower ``number`` (1-based) of Table 1 as follower keys."""
+    return {name: TABLE_1[name][number - 1] for name in PARAMETER_NAMES}
+
+
+DELETE = object()
+"""Value for :func:`changed` that removes the key."""
+
+
+def changed(data: dict[str, Any], path: tuple[Any, ...], value: Any) -> dict[str, Any]:
+    """A deep copy of the scenario dict ``data`` with the item at ``path`` set to ``value``
+    (or removed, for :data:`DELETE`)."""
+    data = copy.deepcopy(data)
+    node = data
+    for key in path[:-1]:
+        node = node[key]
+    if value is DELETE:
+        del node[path[-1]]
+    else:
+        node[path[-1]] = value
+    return data
+
+
+COMMAND = [sys.executable, "-m", "swarmnav"]
+"""The command line, as a user runs it."""
+ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
+"""A plain terminal: wide, no colours, so output can be matched."""
+
+
+def run_cli(
+    *args: str | Path, cwd: Path | None = None, timeout: float = 600
+) -> subprocess.CompletedProcess[str]:
+    """``swarmnav ARGS`` in a subprocess; its exit status, stdout and stderr as text."""
+    return subprocess.run(
+        [*COMMAND, *map(str, args)],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        cwd=cwd,
+        timeout=timeout,
+        check=False,
+    )
+
+
+PACKAGE = Path(__file__).resolve().parents[1] / "src" / "swarmnav"
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _type_checking_block(node: ast.AST) -> bool:
+    return isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+
+
+def imports_of(path: Path, me: str | None = None) -> set[str]:
+    """The swarmnav modules that module ``me`` (by default the one at ``path``) imports at
+    run time; ``if TYPE_CHECKING`` blocks, which hold annotations only, are left out."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    skipped = {
+        id(n) for block in ast.walk(tree) if _type_checking_block(block) for n in ast.walk(block)
+    }
+    me = me or module_name(path)
+    package = me if path.name == "__init__.py" else me.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if id(node) in skipped:
+            continue
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.startswith("swarmnav")}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if not target.startswith("swarmnav"):
+                continue
+            for alias in node.names:
+                candidate = f"{target}.{alias.name}"
+                is_module = (
+                    (PACKAGE.parent / candidate.replace(".", "/")).with_suffix(".py").exists()
+                )
+                found.add(candidate if is_module else target)
+    return found - {me}
