@@ -49,6 +49,35 @@ def changed(data: dict[str, Any], path: tuple[Any, ...], value: Any) -> dict[str
     return data
 
 
+SMALL_POSITIONS = ([0.79, -0.83, 4.03], [0.77, 2.79, 2.03], [-3.92, 0.48, 2.18])
+"""Followers 1-3 of Table 1 at these positions satisfy Assumption 1 (leader at the origin)."""
+SMALL_BOUND = 0.6
+"""``U_leader`` of followers 1-3 of Table 1 (V = 0.6, 0.692..., 0.670... m/s)."""
+
+
+def small_scenario(positions: bool = True) -> dict[str, Any]:
+    """A small valid scenario as the dict its TOML parses to: followers 1-3 of Table 1 (at
+    :data:`SMALL_POSITIONS`, or generated from the seed), 2 s at dt = 0.01 s, the leader at
+    0.5 m/s along +x then +y."""
+    followers = [table_1_row(number) for number in (1, 2, 3)]
+    if positions:
+        followers = [
+            {**f, "position": list(p)} for f, p in zip(followers, SMALL_POSITIONS, strict=True)
+        ]
+    return {
+        "simulation": {"dt": 0.01, "duration": 2.0, "seed": 0},
+        "leader": {
+            "position": [0.0, 0.0, 0.0],
+            "speed": 0.5,
+            "segments": [
+                {"until": 1.0, "direction": [1.0, 0.0, 0.0]},
+                {"until": 2.0, "direction": [0.0, 1.0, 0.0]},
+            ],
+        },
+        "followers": followers,
+    }
+
+
 COMMAND = [sys.executable, "-m", "swarmnav"]
 """The command line, as a user runs it."""
 ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from helpers import DELETE, changed, run_cli, table_1_row
+from helpers import DELETE, SMALL_BOUND, changed, run_cli, small_scenario
 
 import swarmnav
 from swarmnav.util.toml import dumps as to_toml
@@ -39,27 +39,8 @@ FOLLOWER_REPORT_KEYS = {
     "max_accel_ratio",
 }
 
-# Followers 1-3 of Table 1 (U_leader = 0.6 m/s) at a placement that satisfies Assumption 1.
-BASE: dict[str, Any] = {
-    "simulation": {"dt": 0.01, "duration": 2.0, "seed": 0},
-    "leader": {
-        "position": [0.0, 0.0, 0.0],
-        "speed": 0.5,
-        "segments": [
-            {"until": 1.0, "direction": [1.0, 0.0, 0.0]},
-            {"until": 2.0, "direction": [0.0, 1.0, 0.0]},
-        ],
-    },
-    "followers": [
-        {**table_1_row(number), "position": position}
-        for number, position in (
-            (1, [0.79, -0.83, 4.03]),
-            (2, [0.77, 2.79, 2.03]),
-            (3, [-3.92, 0.48, 2.18]),
-        )
-    ],
-}
-BOUND = 0.6
+BASE = small_scenario()
+BOUND = SMALL_BOUND
 
 _DELETE = DELETE
 

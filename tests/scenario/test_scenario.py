@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from helpers import DELETE, TABLE_1, changed, table_1_row
+from helpers import DELETE, SMALL_BOUND, TABLE_1, changed, small_scenario, table_1_row
 
 import swarmnav
 from swarmnav.method.placement import assumption1_problems, generate_placement
@@ -23,37 +23,14 @@ from swarmnav.util.toml import dumps as to_toml
 
 SOURCE = "swarm.toml"
 
-# Followers 1-3 of the paper's Table 1: V = 0.6, 0.692..., 0.670..., so U_leader = 0.6 m/s.
 FOLLOWER_PARAMETERS = [table_1_row(number) for number in (1, 2, 3)]
 FOLLOWERS = [swarmnav.Follower(**p) for p in FOLLOWER_PARAMETERS]
-BOUND = 0.6
-
-
-def rounded_placement(seed: int = 0) -> list[list[float]]:
-    """A generated placement rounded to 1 cm (rows 1..3: the followers)."""
-    placement = np.round(generate_placement(FOLLOWERS, seed=seed), 2)
-    assert assumption1_problems(placement, FOLLOWERS) == []
-    return placement[1:].tolist()
+BOUND = SMALL_BOUND
 
 
 def base_scenario(positions: bool = True) -> dict[str, Any]:
     """A small valid 3-follower scenario, as the dict its TOML parses to."""
-    followers = [dict(p) for p in FOLLOWER_PARAMETERS]
-    if positions:
-        for follower, position in zip(followers, rounded_placement(), strict=True):
-            follower["position"] = position
-    return {
-        "simulation": {"dt": 0.01, "duration": 2.0, "seed": 0},
-        "leader": {
-            "position": [0.0, 0.0, 0.0],
-            "speed": 0.5,
-            "segments": [
-                {"until": 1.0, "direction": [1.0, 0.0, 0.0]},
-                {"until": 2.0, "direction": [0.0, 2.0, 0.0]},
-            ],
-        },
-        "followers": followers,
-    }
+    return small_scenario(positions)
 
 
 _DELETE = DELETE
