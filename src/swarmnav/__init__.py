@@ -6,33 +6,55 @@ leader semi-connected within every robot's limits wherever the paper's theorems 
 (docs/method.md says where they do not).
 """
 
-from .engine.driver import simulate
-from .method.controller import FollowerController
-from .method.law import control_law
-from .method.leader import LeaderPath, from_segments, from_waypoints
-from .method.parameters import Follower, Gains, leader_speed_bound
-from .method.placement import assumption1_problems, check_placement, generate_placement
-from .results.result import SimulationResult
-from .results.run_files import load_run, save_run
-from .scenario.random_swarm import random_followers
-from .scenario.scenario import Scenario, builtin_names, load_scenario, parse_scenario
-from .util.errors import ParameterError, PlacementError, RunError, ScenarioError, SwarmnavError
 from .util.version import __version__
 
 _LAZY = {
+    "simulate": ("engine.driver", "simulate"),
+    "FollowerController": ("method.controller", "FollowerController"),
+    "control_law": ("method.law", "control_law"),
+    "LeaderPath": ("method.leader", "LeaderPath"),
+    "from_segments": ("method.leader", "from_segments"),
+    "from_waypoints": ("method.leader", "from_waypoints"),
+    "Follower": ("method.parameters", "Follower"),
+    "Gains": ("method.parameters", "Gains"),
+    "leader_speed_bound": ("method.parameters", "leader_speed_bound"),
+    "assumption1_problems": ("method.placement", "assumption1_problems"),
+    "check_placement": ("method.placement", "check_placement"),
+    "generate_placement": ("method.placement", "generate_placement"),
+    "SimulationResult": ("results.result", "SimulationResult"),
+    "load_run": ("results.run_files", "load_run"),
+    "save_run": ("results.run_files", "save_run"),
+    "random_followers": ("scenario.random_swarm", "random_followers"),
+    "Scenario": ("scenario.scenario", "Scenario"),
+    "builtin_names": ("scenario.scenario", "builtin_names"),
+    "load_scenario": ("scenario.scenario", "load_scenario"),
+    "parse_scenario": ("scenario.scenario", "parse_scenario"),
+    "ParameterError": ("util.errors", "ParameterError"),
+    "PlacementError": ("util.errors", "PlacementError"),
+    "RunError": ("util.errors", "RunError"),
+    "ScenarioError": ("util.errors", "ScenarioError"),
+    "SwarmnavError": ("util.errors", "SwarmnavError"),
     "load_sweep": ("studies.store", "load_sweep"),
     "run_sweep": ("studies.runner", "run_sweep"),
     "load_sweep_file": ("studies.sweep", "load_sweep_file"),
 }
+"""Every public name, imported on first use so that ``import swarmnav`` (and the command
+line's start-up, which must answer Ctrl-C at once) stays light."""
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])
 
 
 def __getattr__(name: str):
-    """Sweep functions, imported on first use so that ``import swarmnav`` stays light."""
+    """A public name from :data:`_LAZY`, imported on first use."""
     if name in _LAZY:
         import importlib
 
         module, attribute = _LAZY[name]
-        return getattr(importlib.import_module(f".{module}", __name__), attribute)
+        value = getattr(importlib.import_module(f".{module}", __name__), attribute)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module 'swarmnav' has no attribute {name!r}")
 
 

@@ -33,6 +33,14 @@ def load_run_dir(run_dir: Path) -> SimulationResult:
     return load_run(run_dir)
 
 
+def in_memory(result: SimulationResult, max_frames: int) -> SimulationResult:
+    """``result`` with its frames read into memory (at most about ``max_frames`` of them) when
+    they are streamed from ``trajectory.h5``; unchanged otherwise."""
+    from ..results.run_files import streamed_file, thinned
+
+    return result if streamed_file(result) is None else thinned(result, max_frames)
+
+
 def _choice(option: str, value: str, allowed: tuple[str, ...]) -> str:
     if value.lower() not in allowed:
         raise BadInput(f"{option} must be one of {', '.join(allowed)} (got {value!r})")
@@ -64,9 +72,11 @@ def view(
     Play/pause, time slider and speed; trails, target links, the spheres of a selected
     follower, colour by an indicator, hover for each follower's parameters and indicators.
     """
-    from ..viz.viewer import write_viewer
+    from ..viz.viewer import MAX_AGENT_FRAMES, MAX_AGENTS, write_viewer
 
     result = load_run_dir(run_dir)
+    shown = min(result.scenario.n + 1, MAX_AGENTS)
+    result = in_memory(result, max(2, MAX_AGENT_FRAMES // shown))
     path = write_viewer(result, run_dir / "viewer.html")
     print(f"wrote {path}")
     if open_page:
@@ -107,13 +117,14 @@ def plot(
     dpi: Annotated[str, typer.Option("--dpi", help="Resolution of png files.")] = "150",
 ) -> None:
     """Redraw every figure of the run into RUN_DIR from its saved trajectory (no simulation)."""
+    from ..results.run_files import PLOT_MAX_FRAMES, thinned
     from ..viz.figures import FORMATS, write_figures
 
     fmt = _choice("--format", fmt, FORMATS)
     resolution = _number("--dpi", dpi, int)
     if not 10 <= resolution <= 1200:
         raise BadInput(f"--dpi must be from 10 to 1200 (got {resolution})")
-    result = load_run_dir(run_dir)
+    result = thinned(load_run_dir(run_dir), PLOT_MAX_FRAMES)
     for path in write_figures(result, run_dir, fmt=fmt, dpi=int(resolution)):
         print(f"wrote {path}")
 

@@ -14,15 +14,20 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-EXIT_OK, EXIT_BROKEN, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
-"""Done and every guarantee held; done but a guarantee broke; bad input; interrupted."""
+EXIT_OK, EXIT_BROKEN, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+"""Done and every guarantee held; done but a guarantee broke; bad input; a bug in swarmnav."""
+EXIT_INTERRUPTED, EXIT_TERMINATED = 130, 143
+"""Stopped by SIGINT (Ctrl-C) or by SIGTERM."""
 
 app = typer.Typer(
     name="swarmnav",
     help=(
         "Decentralized navigation of heterogeneous robot swarms in 3D. SCENARIO is a TOML "
-        "file or the name of a built-in scenario (see `swarmnav scenarios`). Exit status: 0 "
-        "every guarantee held, 1 a guarantee broke, 2 bad input."
+        "file or the name of a built-in scenario (see `swarmnav scenarios`).\n\n"
+        "Exit status: 0 done and every guarantee held; 1 done but a guarantee broke; 2 bad "
+        "input (one line naming the file, the field and the rule; nothing written); 3 an "
+        "internal error (--debug or SWARMNAV_DEBUG=1 prints its traceback); 130 interrupted "
+        "(Ctrl-C), 143 terminated (SIGTERM)."
     ),
     no_args_is_help=True,
     add_completion=False,

@@ -1,35 +1,101 @@
-"""The ``swarmnav`` entry point: every command registered, errors turned into exit statuses."""
+"""The ``swarmnav`` entry point: every command registered, errors turned into exit statuses.
+
+Only the standard library is imported before the signal handlers are in place, so Ctrl-C
+(SIGINT) or SIGTERM at any moment, start-up included, ends in one line and exit 130 or 143.
+"""
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
+import traceback
+import warnings
 
-import typer
+from ..util.errors import Terminated
 
-from ..util.errors import SwarmnavError
-from . import analysis, run, studies  # noqa: F401  (each registers its commands on ``app``)
-from .app import EXIT_INTERRUPTED, BadInput, app, fail
-
-_USAGE_ERROR = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
-"""The command-line parser's usage error (Typer bundles its own click)."""
+DEBUG_FLAG = "--debug"
+"""Anywhere on the command line (before ``--``): print the traceback of an internal error."""
 
 
-def main() -> None:
-    """Entry point of the ``swarmnav`` script."""
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the ``swarmnav`` script; exits with one of the statuses of :mod:`.app`."""
+    signal.signal(signal.SIGTERM, _terminated)
+    args, debug = _debug_flag(list(sys.argv[1:] if argv is None else argv))
+    if not debug:
+        warnings.simplefilter("ignore")  # a warning is a bug to fix, never a user's message
     try:
-        status = app(standalone_mode=False)
-    except _USAGE_ERROR as error:
+        status = _run(args)
+    except (KeyboardInterrupt, Terminated) as error:
+        raise SystemExit(_interrupted(error)) from None
+    except SystemExit:
+        raise
+    except BaseException as error:  # anything else is a bug in swarmnav
+        raise SystemExit(_internal(error, debug)) from None
+    raise SystemExit(status if isinstance(status, int) else 0)
+
+
+def _run(args: list[str]) -> object:
+    import typer
+
+    from ..util.errors import SwarmnavError
+    from . import analysis, run, studies  # noqa: F401  (each registers its commands on ``app``)
+    from .app import BadInput, app, fail
+
+    usage_error = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+    try:
+        return app(args=args, prog_name="swarmnav", standalone_mode=False)
+    except typer.Abort as error:  # the parser's name for an interrupt
+        cause = error.__cause__ or error.__context__
+        raise cause if isinstance(cause, KeyboardInterrupt) else KeyboardInterrupt from None
+    except usage_error as error:
         if error.ctx is not None and type(error).__name__ == "NoArgsIsHelpError":
             print(error.ctx.get_help())
             raise SystemExit(0) from None
         where = f"{error.ctx.command_path}: " if error.ctx is not None else ""
         hint = f" (see {error.ctx.command_path} --help)" if error.ctx is not None else ""
         fail(" ".join(f"{where}{error.format_message()}{hint}".split()))
-    except (typer.Abort, KeyboardInterrupt):
-        print("swarmnav: interrupted", file=sys.stderr)
-        raise SystemExit(EXIT_INTERRUPTED) from None
     except (SwarmnavError, BadInput) as error:
         fail(str(error))
     except OSError as error:
-        fail(f"{error.filename or ''}: {error.strerror or error}")
-    raise SystemExit(status if isinstance(status, int) else 0)
+        fail(f"{error.filename or ''}: {error.strerror or error}".removeprefix(": "))
+    except MemoryError:
+        fail("not enough memory for this input (make it smaller)")
+    return None
+
+
+def _terminated(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def _interrupted(error: BaseException) -> int:
+    from .app import EXIT_INTERRUPTED, EXIT_TERMINATED
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C cannot break the message
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    print("swarmnav: interrupted", file=sys.stderr, flush=True)
+    return EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
+
+
+def _internal(error: BaseException, debug: bool) -> int:
+    from .app import EXIT_INTERNAL
+
+    if debug:
+        traceback.print_exception(error, file=sys.stderr)
+    message = " ".join(str(error).split())[:300]
+    print(
+        f"swarmnav: internal error: {type(error).__name__}"
+        + (f": {message}" if message else "")
+        + ("" if debug else f" (run again with {DEBUG_FLAG} or SWARMNAV_DEBUG=1 for details)"),
+        file=sys.stderr,
+        flush=True,
+    )
+    return EXIT_INTERNAL
+
+
+def _debug_flag(args: list[str]) -> tuple[list[str], bool]:
+    """``args`` without :data:`DEBUG_FLAG`, and whether it (or ``SWARMNAV_DEBUG=1``) was given."""
+    end = args.index("--") if "--" in args else len(args)
+    kept = [a for a in args[:end] if a != DEBUG_FLAG] + args[end:]
+    debug = len(kept) < len(args) or os.environ.get("SWARMNAV_DEBUG", "") not in ("", "0")
+    return kept, debug

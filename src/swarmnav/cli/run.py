@@ -31,35 +31,63 @@ def run(
             show_default=False,
         ),
     ] = None,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force", help="Replace OUT even when it holds files that are not a swarmnav run."
+        ),
+    ] = False,
 ) -> None:
     """Simulate SCENARIO; write report.json, trajectory.npz and the Fig. 5 figures to OUT.
 
-    Exit status 0 when every guarantee held, 1 when one broke (report.json says which,
-    where and when), 2 on bad input (nothing is written).
+    OUT is built in a hidden folder beside it and renamed into place when complete: an
+    earlier run there is replaced only then, and kept whole if this one fails or is
+    interrupted. Exit status 0 when every guarantee held, 1 when one broke (report.json says
+    which, where and when), 2 on bad input (nothing is written).
     """
     from ..engine.driver import simulate
     from ..engine.storage import frame_sink
     from ..results.run_files import save_run
+    from ..results.run_folder import check_out, staged_run
 
     sc = load_scenario(scenario)
-    _prepare_out(out)
-    sink = frame_sink(sc, out, stream)
-    with ProgressBar("simulating", "steps", enabled=not quiet and sys.stderr.isatty()) as update:
-        result = simulate(sc, progress=update, frames_to=sink)
-    save_run(result, out)
+    check_out(out, force)
+    with staged_run(out, force) as staging:
+        sink = frame_sink(sc, staging, stream)
+        _check_disk(sc, staging, sink is not None)
+        bar = ProgressBar("simulating", "steps", enabled=not quiet and sys.stderr.isatty())
+        with bar as update:
+            result = simulate(sc, progress=update, frames_to=sink)
+        save_run(result, staging)
     if not quiet:
         _print_summary(result, out)
     raise typer.Exit(EXIT_OK if result.held else EXIT_BROKEN)
 
 
-def _prepare_out(out: Path) -> None:
-    """Create the ``--out`` folder before any work, or explain in one line why it cannot be."""
-    if out.exists() and not out.is_dir():
-        raise BadInput(f"--out {out}: is a file, not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise BadInput(f"--out {out}: cannot create the folder ({error.strerror})") from None
+def _check_disk(sc: Scenario, folder: Path, streamed: bool) -> None:
+    """Refuse a run whose recorded frames cannot fit on the disk of ``folder``."""
+    import shutil
+
+    from ..engine.storage import recorded_frames
+    from ..frames.store import frame_bytes
+
+    needed = frame_bytes(sc.n + 1, recorded_frames(sc))
+    free = shutil.disk_usage(folder).free
+    if needed > free:
+        where = "to stream the frames" if streamed else "for the trajectory"
+        raise BadInput(
+            f"{sc.source}: simulation: the run records {recorded_frames(sc)} frames of "
+            f"{sc.n + 1} agents and needs about {_size(needed)} of disk {where}; only "
+            f"{_size(free)} is free (raise record_every or shorten duration)"
+        )
+
+
+def _size(count: float) -> str:
+    for unit in ("bytes", "KiB", "MiB", "GiB", "TiB"):
+        if count < 1024 or unit == "TiB":
+            return f"{count:.3g} {unit}"
+        count /= 1024
+    return ""
 
 
 @app.command()

@@ -6,7 +6,6 @@ summarize`` prints and plots it, ``swarmnav sweep-point`` writes one run's scena
 
 from __future__ import annotations
 
-import signal
 import sys
 from pathlib import Path
 from typing import Annotated, Any
@@ -16,7 +15,8 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from .app import EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_OK, ProgressBar, app
+from ..util.errors import Terminated
+from .app import EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_OK, EXIT_TERMINATED, ProgressBar, app
 
 SweepArgument = Annotated[Path, typer.Argument(help="Sweep TOML file.", show_default=False)]
 
@@ -63,27 +63,22 @@ def sweep(
 
     spec = load_sweep_file(sweep_file)
     show = _Display(enabled=not quiet)
-    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         state = run_sweep(spec, out, workers, scheduler, batch, retry_failed, show.update)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as error:  # SIGINT, or SIGTERM (Terminated) from the entry point
         show.stop()
         if not quiet:
             print(
                 f"swarmnav: sweep interrupted: {show.line()}; run it again to finish",
                 file=sys.stderr,
             )
-        raise typer.Exit(EXIT_INTERRUPTED) from None
+        status = EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
+        raise typer.Exit(status) from None
     finally:
-        signal.signal(signal.SIGTERM, previous)
         show.stop()
     if not quiet:
         print(f"{spec.spec.name}: {show.line()}; results in {out}/results.parquet")
     raise typer.Exit(EXIT_BROKEN if state.failed else EXIT_OK)
-
-
-def _raise_interrupt(signum: int, frame: Any) -> None:
-    raise KeyboardInterrupt
 
 
 class _Display:

@@ -120,7 +120,7 @@ def parameter_problem(columns: Mapping[str, np.ndarray]) -> tuple[int, str, str]
     ``0 < min_radius < inner_radius < outer_radius < sensing_radius``, ``max_speed > 0``,
     ``max_accel > 0``, ``|k| <= 1``, ``|sigma| <= 1``.
     """
-    checks: list[tuple[str, np.ndarray, Callable[[int], str]]] = []
+    checks: list[Check] = []
     low = columns["min_radius"]
     checks.append(("min_radius", low <= 0, lambda r: f"must be > 0 (got {low[r]:g})"))
     order = ("min_radius", "inner_radius", "outer_radius", "sensing_radius")
@@ -139,13 +139,68 @@ def parameter_problem(columns: Mapping[str, np.ndarray]) -> tuple[int, str, str]
         checks.append(
             (name, np.abs(v) > 1, lambda r, v=v, n=name: f"must satisfy |{n}| <= 1 (got {v[r]:g})")
         )
+    for name in ("sensing_radius", "max_speed", "max_accel"):
+        v = columns[name]
+        checks.append(
+            (name, v > MAX_SCALE, lambda r, v=v: f"too large (got {v[r]:g}, at most {MAX_SCALE:g})")
+        )
+    problem = _first(checks)
+    return problem if problem is not None else _first(_gain_checks(columns))
+
+
+MAX_SCALE = 1e15
+"""Largest radius (m), speed (m/s) or acceleration (m/s^2) accepted: beyond it, squares of
+distances and the gains leave the range where floating point is exact enough."""
+
+_TINY = float(np.finfo(float).tiny)
+
+
+Check = tuple[str | np.ndarray, np.ndarray, Callable[[int], str]]
+"""A rule over followers: the field (or one per follower), where it is broken, the message."""
+
+
+def _first(checks: list[Check]) -> tuple[int, str, str] | None:
     broken = np.stack([bad for _, bad, _ in checks])
     rows = np.flatnonzero(broken.any(axis=0))
     if len(rows) == 0:
         return None
     row = int(rows[0])
     field, _, describe = checks[int(np.argmax(broken[:, row]))]
-    return row, field, describe(row)
+    return row, str(field if isinstance(field, str) else field[row]), describe(row)
+
+
+def _gain_checks(columns: Mapping[str, np.ndarray]) -> list[Check]:
+    """Rules on the gains of eq. (9), for parameters that pass the basic rules: each gain
+    (and ``V**2``, the band gain ``2 l / (rho' - rho'')``) is a normal float, neither 0,
+    subnormal nor infinite. A broken one is blamed on the parameter that sets it."""
+    with np.errstate(all="ignore"):
+        gains = gain_columns(columns)
+        band = 2.0 * gains["l"] / (columns["outer_radius"] - columns["inner_radius"])
+        quantities = {"h": gains["h"], "V": gains["V"], "V²": gains["V"] ** 2}
+        quantities |= {"a": gains["a"], "a'": gains["a_inner"], "l": gains["l"], "band": band}
+    speed_limited = columns["max_speed"] <= gains["V"]
+    blame = {
+        "h": np.where(
+            columns["sensing_radius"] - columns["outer_radius"] == gains["h"],
+            "outer_radius",
+            "min_radius",
+        ),
+        "V": np.where(speed_limited, "max_speed", "max_accel"),
+        "V²": np.where(speed_limited, "max_speed", "max_accel"),
+        "a": np.full(len(gains["h"]), "outer_radius"),
+        "a'": np.full(len(gains["h"]), "min_radius"),
+        "l": np.full(len(gains["h"]), "inner_radius"),
+        "band": np.full(len(gains["h"]), "inner_radius"),
+    }
+    checks: list[Check] = []
+    for name, values in quantities.items():
+        symbol = {"band": "the band gain 2 l / (rho' - rho'')", "V²": "V"}.get(name, name)
+        for bad, rule in (
+            (~(values >= _TINY), f"too small, {symbol} underflows"),
+            (~(values <= 1.0 / _TINY), f"too large, {symbol} overflows"),
+        ):
+            checks.append((blame[name], bad, lambda r, rule=rule: rule))
+    return checks
 
 
 def gain_columns(columns: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:

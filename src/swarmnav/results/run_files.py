@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import sys
+import zipfile
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -189,6 +190,8 @@ def save_run(result: SimulationResult, out_dir: Path, figures: bool = True) -> l
         written = [finish_streamed(result, out_dir / "trajectory.h5")]
     else:
         written = [write_trajectory(result, out_dir / "trajectory.npz")]
+    for name in {"trajectory.h5", "trajectory.npz"} - {written[0].name}:
+        (out_dir / name).unlink(missing_ok=True)  # an earlier run's, which load_run would read
     if figures:
         from ..viz.figures import write_figures
 
@@ -215,8 +218,9 @@ def load_run(run_dir: str | Path) -> SimulationResult:
         if npz_path.is_file():
             with np.load(npz_path, allow_pickle=False) as archive:
                 return _result_from(dict(archive))
-    except (OSError, KeyError, ValueError) as error:
-        raise RunError(str(folder), f"not a swarmnav run ({error})") from None
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        message = " ".join(str(error).split()) or type(error).__name__
+        raise RunError(str(folder), f"not a readable swarmnav run ({message})") from None
     raise RunError(str(run_dir), f"no trajectory.npz or trajectory.h5 in this folder ({folder})")
 
 

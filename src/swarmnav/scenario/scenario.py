@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..method.leader import LeaderPath, from_segments, from_waypoints
-from ..method.parameters import Follower, parameter_table, table_leader_speed_bound
+from ..method.parameters import Follower, U, parameter_table, table_leader_speed_bound
 from ..method.placement import assumption1_problems, generate_placement
 from ..util.compare import dataclass_equal
 from ..util.errors import ParameterError, PlacementError, ScenarioError
@@ -27,6 +27,7 @@ from ..util.toml import parse_toml, read_text
 from .random_swarm import random_followers
 from .schema import (
     MAX_COORDINATE,
+    MAX_STEPS,
     SPEED_TOLERANCE,
     FollowerSource,
     FollowerTable,
@@ -141,13 +142,10 @@ def scenario_text(path_or_name: str | Path) -> tuple[str, str]:
         return read_text(path), name
     if name in builtin_names():
         return (resources.files("swarmnav.scenario") / "builtin" / f"{name}.toml").read_text(), name
+    builtins = f"built-ins: {', '.join(builtin_names())}"
     if path.is_dir():
-        raise ScenarioError(name, "", "is a folder, not a scenario file")
-    if path.suffix or path.parent != Path("."):
-        raise ScenarioError(str(path), "", "no such file")
-    raise ScenarioError(
-        name, "", f"no such file or built-in scenario (built-ins: {', '.join(builtin_names())})"
-    )
+        raise ScenarioError(name, "", f"is a folder, not a scenario file ({builtins})")
+    raise ScenarioError(name, "", f"no such file or built-in scenario ({builtins})")
 
 
 def scenario_dict(path_or_name: str | Path) -> tuple[dict[str, Any], str]:
@@ -174,6 +172,7 @@ def scenario_from_dict(
     (default: the folder of ``source`` if it is a file, else the working folder).
     """
     spec = _validated(data, source)
+    _check_steps(spec, source)
     if base_dir is None:
         base_dir = Path(source).parent if Path(source).is_file() else Path(".")
     followers, given = _swarm(spec, source, Path(base_dir))
@@ -188,6 +187,7 @@ def scenario_from_dict(
             f"{leader.max_speed:.6g} m/s exceeds the leader speed bound U_leader = min V_i = "
             f"{bound:.6g} m/s (set allow_unsafe = true to run outside the guarantees)",
         )
+    _check_travel(spec, table, leader, source)
     positions, generated = _positions(spec, followers, table, given, source, check_placement)
     scenario = Scenario(
         followers=followers,
@@ -206,6 +206,35 @@ def scenario_from_dict(
     )
     scenario.__dict__["table"] = table  # the cached property, already computed
     return scenario
+
+
+def _check_steps(spec: ScenarioFile, source: str) -> None:
+    """``dt`` no longer than ``duration``, and at most :data:`MAX_STEPS` steps."""
+    dt, duration = spec.simulation.dt, spec.simulation.duration
+    if dt > duration:
+        raise ScenarioError(
+            source, "simulation.dt", f"must not exceed duration ({dt:g} s > {duration:g} s)"
+        )
+    steps = duration / dt
+    if not steps <= MAX_STEPS:
+        raise ScenarioError(
+            source,
+            "simulation.dt",
+            f"too small for the duration: {steps:.3g} steps (at most {MAX_STEPS:.0e})",
+        )
+
+
+def _check_travel(spec: ScenarioFile, table: np.ndarray, leader: LeaderPath, source: str) -> None:
+    """No agent can travel beyond the coordinates positions may take (:data:`MAX_COORDINATE`)."""
+    fastest = max(float(table[1:, U].max()), leader.max_speed)
+    reach = fastest * spec.simulation.duration
+    if not reach <= MAX_COORDINATE:
+        raise ScenarioError(
+            source,
+            "simulation.duration",
+            f"too long: at {fastest:g} m/s an agent could travel {reach:.3g} m, beyond the "
+            f"{MAX_COORDINATE:g} m that positions may take",
+        )
 
 
 def _validated(data: dict[str, Any], source: str) -> ScenarioFile:

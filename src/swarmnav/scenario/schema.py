@@ -21,6 +21,10 @@ MAX_COORDINATE = 1e9
 """Largest coordinate accepted (m): beyond it, positions are not physical."""
 
 
+MAX_STEPS = 10**10
+"""Most Euler steps (``duration / dt``) a scenario may ask for."""
+
+
 Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
 
 
@@ -51,8 +55,8 @@ class SegmentTable(Strict):
 class LeaderTable(Strict):
     position: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     speed: PositiveFloat | None = None
-    segments: list[SegmentTable] | None = None
-    waypoints: list[Vector3] | None = None
+    segments: Annotated[list[SegmentTable], Field(min_length=1)] | None = None
+    waypoints: Annotated[list[Vector3], Field(min_length=1)] | None = None
     allow_unsafe: bool = False
 
     @model_validator(mode="after")

@@ -117,6 +117,8 @@ def _check_columns(columns: dict[str, pd.Series], source: str) -> None:
 
 
 def _numbers(column: pd.Series, name: str, source: str) -> np.ndarray:
+    import pandas as pd
+
     numeric = pd.to_numeric(column, errors="coerce")
     values = numeric.to_numpy(dtype=float)
     bad = ~np.isfinite(values) | column.map(lambda v: isinstance(v, bool)).to_numpy()

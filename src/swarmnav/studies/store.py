@@ -22,6 +22,7 @@ import pandas as pd
 
 from ..util.atomic import atomic_path
 from ..util.errors import SweepError
+from ..util.lock import Busy, acquire
 from .rows import FIGURE_DTYPES
 from .sweep import Sweep
 
@@ -156,19 +157,13 @@ class SweepStore:
 
 
 def _lock(path: Path) -> Any:
-    handle = open(path, "a")  # noqa: SIM115 - held open for the life of the store
     try:
-        import fcntl
-    except ImportError:  # no advisory locks here: rely on the user
-        return handle
-    try:
-        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        handle.close()
+        return acquire(path)
+    except Busy as error:
+        who = f"another sweep (process {error.pid})" if error.pid else "another sweep"
         raise SweepError(
-            str(path.parent), "another sweep is writing here (wait for it or use another --out)"
+            str(path.parent), f"{who} is writing here (wait for it or use another --out)"
         ) from None
-    return handle
 
 
 def part_files(parts: Path) -> list[Path]:

@@ -55,3 +55,7 @@ class SweepError(SwarmnavError, ValueError):
         self.where = where
         self.rule = rule
         super().__init__(f"{where}: {rule}")
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised by the command line's SIGTERM handler: stops work as Ctrl-C does (exit 143)."""
