@@ -16,7 +16,15 @@ from rich.console import Console
 from rich.table import Table
 
 from ..util.errors import Terminated
-from .app import EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_OK, EXIT_TERMINATED, ProgressBar, app
+from .app import (
+    EXIT_BROKEN,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_TERMINATED,
+    BadInput,
+    ProgressBar,
+    app,
+)
 
 SweepArgument = Annotated[Path, typer.Argument(help="Sweep TOML file.", show_default=False)]
 
@@ -50,6 +58,12 @@ def sweep(
         bool, typer.Option("--retry-failed", help="Run the failed runs again.")
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+    max_runs: Annotated[
+        int | None,
+        typer.Option(
+            "--max-runs", min=1, help="Refuse sweeps of more runs than this (default 1,000,000)."
+        ),
+    ] = None,
 ) -> None:
     """Run SWEEP_FILE: one row per run appended to OUT/results.parquet as runs finish.
 
@@ -58,13 +72,21 @@ def sweep(
     when every run is recorded and none failed, 1 when some failed, 2 on bad input, 130 when
     interrupted (finished runs are kept).
     """
-    from ..studies.runner import run_sweep
+    from ..studies.runner import MAX_RUNS, run_sweep
     from ..studies.sweep import load_sweep_file
+    from ..studies.worker import cores
 
+    if workers is not None and workers > MAX_WORKERS_PER_CORE * cores():
+        raise BadInput(
+            f"--workers: at most {MAX_WORKERS_PER_CORE} per core, {MAX_WORKERS_PER_CORE * cores()}"
+            f" here (got {workers})"
+        )
     spec = load_sweep_file(sweep_file)
     show = _Display(enabled=not quiet)
     try:
-        state = run_sweep(spec, out, workers, scheduler, batch, retry_failed, show.update)
+        state = run_sweep(
+            spec, out, workers, scheduler, batch, retry_failed, show.update, max_runs or MAX_RUNS
+        )
     except KeyboardInterrupt as error:  # SIGINT, or SIGTERM (Terminated) from the entry point
         show.stop()
         if not quiet:
@@ -79,6 +101,10 @@ def sweep(
     if not quiet:
         print(f"{spec.spec.name}: {show.line()}; results in {out}/results.parquet")
     raise typer.Exit(EXIT_BROKEN if state.failed else EXIT_OK)
+
+
+MAX_WORKERS_PER_CORE = 4
+"""``--workers`` may ask for up to this many processes per core."""
 
 
 class _Display:

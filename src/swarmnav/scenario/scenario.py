@@ -219,8 +219,9 @@ def _check_steps(spec: ScenarioFile, source: str) -> None:
     if not steps <= MAX_STEPS:
         raise ScenarioError(
             source,
-            "simulation.dt",
-            f"too small for the duration: {steps:.3g} steps (at most {MAX_STEPS:.0e})",
+            "simulation",
+            f"duration / dt is {steps:.3g} steps, at most {MAX_STEPS:.0e} are allowed "
+            "(raise dt or shorten duration)",
         )
 
 

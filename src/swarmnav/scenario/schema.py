@@ -25,6 +25,10 @@ MAX_STEPS = 10**10
 """Most Euler steps (``duration / dt``) a scenario may ask for."""
 
 
+MAX_SEED = 2**63 - 1
+"""Largest seed: the engine keeps it in a 64-bit integer."""
+
+
 Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
 
 
@@ -40,7 +44,7 @@ PositiveInt = Annotated[int, Field(gt=0)]
 class SimulationTable(Strict):
     dt: PositiveFloat
     duration: PositiveFloat
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] = 0
     record_every: PositiveInt = 100
     graph_every: PositiveInt | None = None
     metrics_every: Annotated[int, Field(ge=0)] | None = None
@@ -77,14 +81,14 @@ FollowerTable = create_model(
 
 class RandomFollowers(Strict):
     n: Annotated[int, Field(gt=0, le=10_000_000)]
-    seed: Annotated[int, Field(ge=0)] | None = None
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] | None = None
     ranges: dict[str, Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
         default_factory=dict
     )
 
 
 class FollowerSource(Strict):
-    file: str | None = None
+    file: Annotated[str, Field(min_length=1)] | None = None
     random: RandomFollowers | None = None
 
     @model_validator(mode="after")

@@ -65,6 +65,9 @@ class SweepProgress:
 
 ProgressCallback = Callable[[SweepProgress], None]
 
+MAX_RUNS = 1_000_000
+"""Most runs a sweep may have unless the caller raises the limit."""
+
 
 def run_sweep(
     sweep: Sweep | str | Path,
@@ -74,8 +77,13 @@ def run_sweep(
     batch: int | None = None,
     retry_failed: bool = False,
     progress: ProgressCallback | None = None,
+    max_runs: int | None = MAX_RUNS,
 ) -> SweepProgress:
     """Run every run of ``sweep`` (a :class:`Sweep` or a sweep file) not yet in ``out``.
+
+    Before anything is written: the number of runs is checked against ``max_runs`` (None:
+    no limit), every value of the sweep against the scenario rules
+    (:meth:`Sweep.check_values`), and the scheduler is reached.
 
     ``workers``: local processes (default: every core; 1 runs in this process).
     ``scheduler``: a Dask scheduler address or ``distributed.Client`` (``workers`` is then
@@ -85,12 +93,23 @@ def run_sweep(
     """
     if not isinstance(sweep, Sweep):
         sweep = load_sweep_file(sweep)
+    total = sweep.spec.points * sweep.spec.repeats
+    if max_runs is not None and total > max_runs:
+        raise SweepError(
+            sweep.spec.source,
+            f"{total} runs ({sweep.spec.points} points x {sweep.spec.repeats} repeats) is more "
+            f"than the limit of {max_runs} (raise it with --max-runs)",
+        )
+    sweep.check_values()
+    cluster = _DaskPool(scheduler) if scheduler is not None else None  # reached before writing
     with SweepStore(out, manifest_of(sweep)) as store:
         recorded = store.done_ids(retry_failed)
         todo = [run for run in sweep.runs() if run.run_id not in recorded]
-        state = SweepProgress(total=sweep.spec.points * sweep.spec.repeats, skipped=0)
+        state = SweepProgress(total=total, skipped=0)
         state.skipped = state.total - len(todo)
-        pool = _pool(workers, scheduler, [store.lock_fd]) if todo else _SerialPool()
+        pool = (cluster or _pool(workers, None, [store.lock_fd])) if todo else _SerialPool()
+        if cluster is not None and pool is not cluster:
+            cluster.close()
         try:
             if progress is not None:  # after the workers have forked: no display thread yet
                 progress(state)

@@ -138,6 +138,26 @@ class Sweep:
         """The run's validated scenario; raises ScenarioError for a bad point."""
         return scenario_from_dict(self.scenario_dict(run, seeds, drawn), self.base_source)
 
+    def check_values(self) -> None:
+        """Check, before any run, that ``[set]`` and every value of every axis (each alone
+        over the base and ``[set]``) and the bounds of every ``[random]`` range give a valid
+        scenario; raises :class:`ScenarioError` naming the table, the path and the value."""
+        self._check("set", {}, "")
+        for path, values in self.spec.axes.items():
+            for value in values:
+                self._check(f'axes."{path}"', {path: value}, f"value {value!r}: ")
+        for path, dist in self.spec.random.items():
+            for value in _bounds(dist):
+                self._check(f'random."{path}"', {path: value}, f"value {value!r}: ")
+
+    def _check(self, where: str, params: dict[str, Any], what: str) -> None:
+        run = RunSpec("", 0, 0, params)
+        try:
+            self.scenario(run, drawn={})
+        except ScenarioError as error:
+            inner = f"{error.field}: {error.rule}" if error.field else error.rule
+            raise ScenarioError(self.spec.source, where, what + inner) from None
+
     @cached_property
     def _base_bytes(self) -> bytes:
         return pickle.dumps(self.base)
@@ -189,6 +209,14 @@ def load_sweep_file(path: str | Path) -> Sweep:
     except ScenarioError as error:
         raise ScenarioError(spec.source, "base", str(error)) from None
     return Sweep(spec, base, source)
+
+
+def _bounds(dist: Any) -> list[Any]:
+    """The values a distribution can reach at its ends (none for ``normal``)."""
+    for name in ("uniform", "loguniform", "integers"):
+        if getattr(dist, name) is not None:
+            return list(getattr(dist, name))
+    return list(dist.choice or [])
 
 
 def run_id(params: dict[str, Any], repeat: int) -> str:

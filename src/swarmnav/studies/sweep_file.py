@@ -56,6 +56,8 @@ from ..util.toml import parse_toml, read_text
 
 SPEED_FACTOR = "leader.speed_factor"
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers", "choice")
+MAX_AXIS_VALUES = 100_000
+"""Most values one axis may have."""
 Pair = Annotated[list[float], Field(min_length=2, max_length=2)]
 IntPair = Annotated[list[int], Field(min_length=2, max_length=2)]
 RangeOrValue = Pair | float
@@ -65,7 +67,7 @@ class RangeAxis(Strict):
     """``{ range = [lo, hi], num = N }`` (``log = true``: geometric) or ``step = s``."""
 
     range: Pair
-    num: Annotated[int, Field(gt=0)] | None = None
+    num: Annotated[int, Field(gt=0, le=MAX_AXIS_VALUES)] | None = None
     step: Annotated[float, Field(gt=0.0)] | None = None
     log: bool = False
 
@@ -75,6 +77,10 @@ class RangeAxis(Strict):
             raise ValueError("give exactly one of 'num' or 'step'")
         if self.log and (self.step is not None or min(self.range) <= 0.0):
             raise ValueError("log = true needs 'num' and a range above 0")
+        if self.step is not None and not (self.range[1] - self.range[0]) / self.step < (
+            MAX_AXIS_VALUES
+        ):
+            raise ValueError(f"step gives more than {MAX_AXIS_VALUES} values")
         return self
 
     def values(self) -> list[float]:
@@ -96,7 +102,7 @@ class Distribution(Strict):
     normal: Pair | None = None
     integers: IntPair | None = None
     choice: Annotated[list[Any], Field(min_length=1)] | None = None
-    num: Annotated[int, Field(gt=0)] | None = None
+    num: Annotated[int, Field(gt=0, le=MAX_AXIS_VALUES)] | None = None
 
     @model_validator(mode="after")
     def _one_kind(self) -> Distribution:
@@ -161,7 +167,7 @@ class LeaderPathTable(Strict):
 
 class SweepFile(Strict):
     base: str
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
     repeats: Annotated[int, Field(gt=0)] = 1
     paired: bool = False
     name: str | None = None
@@ -270,6 +276,8 @@ def _axis_values(spec: SweepFile, path: str, value: Any, source: str) -> list[An
         )
     if not values:
         raise ScenarioError(source, where, "has no values")
+    if len(values) > MAX_AXIS_VALUES:
+        raise ScenarioError(source, where, f"has {len(values)} values, at most {MAX_AXIS_VALUES}")
     return _unique(_as_floats(values), source, where)
 
 

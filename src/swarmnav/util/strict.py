@@ -64,7 +64,7 @@ def location(loc: tuple[Any, ...]) -> str:
         else:
             parts.append(str(item) if str(item).isprintable() else repr(str(item)))
         k += 1
-    text = ".".join(parts).replace(":.", ": ")
+    text = ".".join(parts).replace(":.", ": ").removesuffix(":")
     return text or "(top level)"
 
 
@@ -102,7 +102,27 @@ def _rule(error: dict[str, Any], model: type[BaseModel]) -> str:
         return "required key is missing"
     if kind == "extra_forbidden":
         return unknown_key(error["loc"][-1], keys_at(model, error["loc"][:-1]))
-    message = error["msg"][0].lower() + error["msg"][1:]
-    if "input" in error and kind not in ("model_type", "value_error"):
-        message += f" (got {error['input']!r})"
+    if kind in _PLAIN:
+        message = _PLAIN[kind].format(**error.get("ctx", {}))
+    else:
+        message = error["msg"][0].lower() + error["msg"][1:]
+    if "input" in error and kind != "value_error":
+        message += f" (got {_shown(error['input'])})"
     return message.removeprefix("value error, ")
+
+
+_PLAIN = {
+    "model_type": "must be a table",
+    "model_attributes_type": "must be a table",
+    "dict_type": "must be a table",
+    "list_type": "must be a list",
+    "too_short": "must have at least {min_length} item(s)",
+    "too_long": "must have at most {max_length} item(s)",
+}
+"""Pydantic's messages that would name its internals, in a file's words."""
+
+
+def _shown(value: Any) -> str:
+    """A value as a message shows it: its repr, cut short."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
