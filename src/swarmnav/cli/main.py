@@ -20,18 +20,21 @@ DEBUG_FLAG = "--debug"
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``swarmnav`` script; exits with one of the statuses of :mod:`.app`."""
-    signal.signal(signal.SIGTERM, _terminated)
+    previous = signal.signal(signal.SIGTERM, _terminated)
     args, debug = _debug_flag(list(sys.argv[1:] if argv is None else argv))
-    if not debug:
-        warnings.simplefilter("ignore")  # a warning is a bug to fix, never a user's message
     try:
-        status = _run(args)
-    except (KeyboardInterrupt, Terminated) as error:
+        with warnings.catch_warnings():
+            if not debug:
+                warnings.simplefilter("ignore")  # a warning is a bug to fix, not a message
+            status = _run(args)
+    except KeyboardInterrupt as error:  # Ctrl-C, or SIGTERM as Terminated
         raise SystemExit(_interrupted(error)) from None
     except SystemExit:
         raise
     except BaseException as error:  # anything else is a bug in swarmnav
         raise SystemExit(_internal(error, debug)) from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     raise SystemExit(status if isinstance(status, int) else 0)
 
 
@@ -71,8 +74,6 @@ def _terminated(signum: int, frame: object) -> None:
 def _interrupted(error: BaseException) -> int:
     from .app import EXIT_INTERRUPTED, EXIT_TERMINATED
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C cannot break the message
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     print("swarmnav: interrupted", file=sys.stderr, flush=True)
     return EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
 

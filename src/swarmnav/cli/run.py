@@ -12,7 +12,9 @@ from rich.console import Console
 from rich.table import Table
 
 from ..method.placement import assumption1_problems
+from ..scenario.random_swarm import MAX_RANDOM_FOLLOWERS
 from ..scenario.scenario import Scenario, builtin_names, load_scenario, summarize
+from ..scenario.schema import MAX_SEED
 from ..util.errors import ParameterError
 from .app import EXIT_BROKEN, EXIT_OK, BadInput, ProgressBar, ScenarioArgument, app, fail
 
@@ -112,10 +114,13 @@ def check(
 
 @app.command()
 def generate(
-    n: Annotated[int, typer.Option("--n", min=1, help="Number of followers.")],
+    n: Annotated[
+        int, typer.Option("--n", min=1, max=MAX_RANDOM_FOLLOWERS, help="Number of followers.")
+    ],
     out: Annotated[Path, typer.Option("--out", "-o", help="File to write (.csv or .parquet).")],
     seed: Annotated[
-        int, typer.Option("--seed", min=0, help="Seed of parameters and placement.")
+        int,
+        typer.Option("--seed", min=0, max=MAX_SEED, help="Seed of parameters and placement."),
     ] = 0,
     planar: Annotated[
         bool, typer.Option("--planar", help="Place every follower at z = 0.")

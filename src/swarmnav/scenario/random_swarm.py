@@ -41,6 +41,8 @@ DEFAULT_RANGES: dict[str, tuple[float, float]] = dict(
     )
 )
 """Each parameter's default range, in the order of :data:`PARAMETER_NAMES` (the table above)."""
+MAX_RANDOM_FOLLOWERS = 10_000_000
+"""Most followers drawn at once (``[followers] random.n``, ``swarmnav generate --n``)."""
 _FRACTION_OF = {
     "outer_radius": "sensing_radius",
     "inner_radius": "outer_radius",
@@ -52,6 +54,8 @@ def random_followers(n: int, seed: int = 0, **ranges: tuple[float, float]) -> li
     """``n`` random followers; keyword arguments override :data:`DEFAULT_RANGES` by name
     (a range ``(lo, hi)``; ``(x, x)`` fixes the value). Fractions for the three inner radii
     must lie in (0, 1)."""
+    if not 1 <= n <= MAX_RANDOM_FOLLOWERS:
+        raise ParameterError("n", f"must be from 1 to {MAX_RANDOM_FOLLOWERS} (got {n})")
     unknown = set(ranges) - set(DEFAULT_RANGES)
     if unknown:
         raise ParameterError(sorted(unknown)[0], "is not a follower parameter")
@@ -59,6 +63,8 @@ def random_followers(n: int, seed: int = 0, **ranges: tuple[float, float]) -> li
     for name, (lo, hi) in spans.items():
         if not lo <= hi:
             raise ParameterError(name, f"range must have low <= high (got {lo:g} > {hi:g})")
+        if not np.isfinite(hi - lo):
+            raise ParameterError(name, f"range must be finite and narrower (got {lo:g}..{hi:g})")
         if name in _FRACTION_OF and not 0.0 < lo <= hi < 1.0:
             raise ParameterError(name, f"fraction range must lie in (0, 1) (got {lo:g}..{hi:g})")
     rng = np.random.default_rng(seed)

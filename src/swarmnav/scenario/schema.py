@@ -12,6 +12,7 @@ from pydantic import Field, create_model, model_validator
 
 from ..method.parameters import PARAMETER_NAMES
 from ..util.strict import Strict
+from .random_swarm import MAX_RANDOM_FOLLOWERS
 
 SPEED_TOLERANCE = 1e-9
 """Relative slack allowed above the leader bound (so a bound typed in full is accepted)."""
@@ -80,7 +81,7 @@ FollowerTable = create_model(
 
 
 class RandomFollowers(Strict):
-    n: Annotated[int, Field(gt=0, le=10_000_000)]
+    n: Annotated[int, Field(gt=0, le=MAX_RANDOM_FOLLOWERS)]
     seed: Annotated[int, Field(ge=0, le=MAX_SEED)] | None = None
     ranges: dict[str, Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
         default_factory=dict

@@ -125,8 +125,16 @@ def _numbers(column: pd.Series, name: str, source: str) -> np.ndarray:
     if bad.any():
         row = int(np.flatnonzero(bad)[0])
         raise ScenarioError(
-            source,
-            f"row {row + 1}, column {name}",
-            f"must be a finite number (got {column.iloc[row]!r})",
+            source, f"row {row + 1}, column {name}", _not_a_number(column.iloc[row])
         )
     return values
+
+
+def _not_a_number(cell: object) -> str:
+    """Why a cell is refused, showing it as the file does."""
+    if isinstance(cell, (bool, np.bool_)):
+        return f"must be a finite number (got {str(bool(cell)).lower()})"
+    if isinstance(cell, (float, np.floating)):
+        shown = "an empty cell" if np.isnan(cell) else f"{float(cell):g}"
+        return f"must be a finite number (got {shown})"
+    return f"must be a finite number (got {str(cell)[:40]!r})"

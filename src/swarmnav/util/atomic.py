@@ -18,7 +18,10 @@ from typing import Any
 def atomic_path(final: Path) -> Iterator[Path]:
     """A temporary path next to ``final``; renamed onto it when the block succeeds."""
     final = Path(final)
-    handle, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    try:
+        handle, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    except OSError as error:  # named by the file asked for, not the temporary one
+        raise OSError(error.errno, error.strerror, str(final)) from None
     os.close(handle)
     temporary = Path(name)
     umask = os.umask(0)
