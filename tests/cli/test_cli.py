@@ -244,7 +244,8 @@ def test_quiet_prints_nothing(sims: dict[str, Any]) -> None:
 
 def test_unsafe_leader_runs_without_guarantees(sims: dict[str, Any]) -> None:
     proc, out = sims["unsafe"]
-    assert proc.returncode in (0, 1), proc.stderr
+    # outside the bound nothing is promised, but this short run keeps every bound (exit 0)
+    assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
     report = load_report(out)
     assert report["guarantees_apply"] is False
@@ -515,15 +516,12 @@ def test_key_with_newline_is_still_one_line(bad: dict[str, Any]) -> None:
     assert not out.exists()
 
 
-def test_empty_waypoints_no_traceback(bad: dict[str, Any]) -> None:
-    """Either bad input (exit 2, one line) or a leader standing still (exit 0)."""
+def test_empty_waypoints_are_refused(bad: dict[str, Any]) -> None:
+    """``waypoints = []`` would leave the leader standing still: bad input."""
     proc, path, out = bad["empty_waypoints"]
-    assert "Traceback" not in proc.stderr
-    if proc.returncode == 2:
-        assert_one_line_error(proc, str(path), "leader")
-        assert not out.exists()
-    else:
-        assert proc.returncode == 0, proc.stderr
+    line = assert_one_line_error(proc, str(path), "leader.waypoints")
+    assert "at least 1 item" in line
+    assert not out.exists()
 
 
 @pytest.mark.parametrize(

@@ -394,16 +394,15 @@ def test_file_not_utf8(tmp_path: Path) -> None:
     assert "\n" not in str(caught.value)
 
 
-def test_empty_waypoints_do_not_crash() -> None:
-    """``waypoints = []``: either bad input (ScenarioError) or a leader that stays put."""
+@pytest.mark.parametrize("key", ["waypoints", "segments"])
+def test_an_empty_leader_path_is_refused(key: str) -> None:
+    """``waypoints = []`` or ``segments = []`` would leave the leader standing still."""
     data = mutated(("leader", "segments"), _DELETE)
-    data["leader"]["waypoints"] = []
-    try:
-        sc = scenario_from_dict(data, SOURCE)
-    except ScenarioError as error:
-        assert "leader" in error.field
-    else:
-        assert sc.leader_speed == 0.0
+    data["leader"][key] = []
+    with pytest.raises(ScenarioError) as caught:
+        scenario_from_dict(data, SOURCE)
+    assert caught.value.field == f"leader.{key}"
+    assert caught.value.rule == "must have at least 1 item(s) (got [])"
 
 
 # --- the leader ----------------------------------------------------------------------------
