@@ -6,7 +6,6 @@ summarize`` prints and plots it, ``swarmnav sweep-point`` writes one run's scena
 
 from __future__ import annotations
 
-import signal
 import sys
 from pathlib import Path
 from typing import Annotated, Any
@@ -16,7 +15,16 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from .app import EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_OK, ProgressBar, app
+from ..util.errors import Terminated
+from .app import (
+    EXIT_BROKEN,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_TERMINATED,
+    BadInput,
+    ProgressBar,
+    app,
+)
 
 SweepArgument = Annotated[Path, typer.Argument(help="Sweep TOML file.", show_default=False)]
 
@@ -50,6 +58,12 @@ def sweep(
         bool, typer.Option("--retry-failed", help="Run the failed runs again.")
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+    max_runs: Annotated[
+        int | None,
+        typer.Option(
+            "--max-runs", min=1, help="Refuse sweeps of more runs than this (default 1,000,000)."
+        ),
+    ] = None,
 ) -> None:
     """Run SWEEP_FILE: one row per run appended to OUT/results.parquet as runs finish.
 
@@ -58,32 +72,39 @@ def sweep(
     when every run is recorded and none failed, 1 when some failed, 2 on bad input, 130 when
     interrupted (finished runs are kept).
     """
-    from ..studies.runner import run_sweep
+    from ..studies.runner import MAX_RUNS, run_sweep
     from ..studies.sweep import load_sweep_file
+    from ..studies.worker import cores
 
+    if workers is not None and workers > MAX_WORKERS_PER_CORE * cores():
+        raise BadInput(
+            f"--workers: at most {MAX_WORKERS_PER_CORE} per core, {MAX_WORKERS_PER_CORE * cores()}"
+            f" here (got {workers})"
+        )
     spec = load_sweep_file(sweep_file)
     show = _Display(enabled=not quiet)
-    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
-        state = run_sweep(spec, out, workers, scheduler, batch, retry_failed, show.update)
-    except KeyboardInterrupt:
+        state = run_sweep(
+            spec, out, workers, scheduler, batch, retry_failed, show.update, max_runs or MAX_RUNS
+        )
+    except KeyboardInterrupt as error:  # SIGINT, or SIGTERM (Terminated) from the entry point
         show.stop()
         if not quiet:
             print(
                 f"swarmnav: sweep interrupted: {show.line()}; run it again to finish",
                 file=sys.stderr,
             )
-        raise typer.Exit(EXIT_INTERRUPTED) from None
+        status = EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
+        raise typer.Exit(status) from None
     finally:
-        signal.signal(signal.SIGTERM, previous)
         show.stop()
     if not quiet:
         print(f"{spec.spec.name}: {show.line()}; results in {out}/results.parquet")
     raise typer.Exit(EXIT_BROKEN if state.failed else EXIT_OK)
 
 
-def _raise_interrupt(signum: int, frame: Any) -> None:
-    raise KeyboardInterrupt
+MAX_WORKERS_PER_CORE = 4
+"""``--workers`` may ask for up to this many processes per core."""
 
 
 class _Display:

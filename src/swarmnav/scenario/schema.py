@@ -12,6 +12,7 @@ from pydantic import Field, create_model, model_validator
 
 from ..method.parameters import PARAMETER_NAMES
 from ..util.strict import Strict
+from .random_swarm import MAX_RANDOM_FOLLOWERS
 
 SPEED_TOLERANCE = 1e-9
 """Relative slack allowed above the leader bound (so a bound typed in full is accepted)."""
@@ -19,6 +20,14 @@ SPEED_TOLERANCE = 1e-9
 
 MAX_COORDINATE = 1e9
 """Largest coordinate accepted (m): beyond it, positions are not physical."""
+
+
+MAX_STEPS = 10**10
+"""Most Euler steps (``duration / dt``) a scenario may ask for."""
+
+
+MAX_SEED = 2**63 - 1
+"""Largest seed: the engine keeps it in a 64-bit integer."""
 
 
 Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
@@ -36,7 +45,7 @@ PositiveInt = Annotated[int, Field(gt=0)]
 class SimulationTable(Strict):
     dt: PositiveFloat
     duration: PositiveFloat
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] = 0
     record_every: PositiveInt = 100
     graph_every: PositiveInt | None = None
     metrics_every: Annotated[int, Field(ge=0)] | None = None
@@ -51,8 +60,8 @@ class SegmentTable(Strict):
 class LeaderTable(Strict):
     position: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     speed: PositiveFloat | None = None
-    segments: list[SegmentTable] | None = None
-    waypoints: list[Vector3] | None = None
+    segments: Annotated[list[SegmentTable], Field(min_length=1)] | None = None
+    waypoints: Annotated[list[Vector3], Field(min_length=1)] | None = None
     allow_unsafe: bool = False
 
     @model_validator(mode="after")
@@ -72,15 +81,15 @@ FollowerTable = create_model(
 
 
 class RandomFollowers(Strict):
-    n: Annotated[int, Field(gt=0, le=10_000_000)]
-    seed: Annotated[int, Field(ge=0)] | None = None
+    n: Annotated[int, Field(gt=0, le=MAX_RANDOM_FOLLOWERS)]
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] | None = None
     ranges: dict[str, Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
         default_factory=dict
     )
 
 
 class FollowerSource(Strict):
-    file: str | None = None
+    file: Annotated[str, Field(min_length=1)] | None = None
     random: RandomFollowers | None = None
 
     @model_validator(mode="after")
