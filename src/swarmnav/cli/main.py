@@ -46,11 +46,14 @@ def _run(args: list[str]) -> object:
     from .app import BadInput, app, fail
 
     usage_error = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
-    try:
-        return app(args=args, prog_name="swarmnav", standalone_mode=False)
-    except typer.Abort as error:  # the parser's name for an interrupt
-        cause = error.__cause__ or error.__context__
-        raise cause if isinstance(cause, KeyboardInterrupt) else KeyboardInterrupt from None
+    command = typer.main.get_command(app)
+    try:  # not ``app()``: it would turn an interrupt into a silent exit status
+        with command.make_context("swarmnav", args) as context:
+            return command.invoke(context)
+    except typer.Exit as done:
+        return done.exit_code
+    except typer.Abort:  # the parser's name for an interrupt
+        raise KeyboardInterrupt from None
     except usage_error as error:
         if error.ctx is not None and type(error).__name__ == "NoArgsIsHelpError":
             print(error.ctx.get_help())
