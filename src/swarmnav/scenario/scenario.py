@@ -188,7 +188,9 @@ def scenario_from_dict(
             f"{bound:.6g} m/s (set allow_unsafe = true to run outside the guarantees)",
         )
     _check_travel(spec, table, leader, source)
-    positions, generated = _positions(spec, followers, table, given, source, check_placement)
+    swarm_file = isinstance(spec.followers, FollowerSource) and spec.followers.file is not None
+    where = str(_swarm_path(spec, Path(base_dir))) if swarm_file else source
+    positions, generated = _positions(spec, followers, table, given, where, check_placement)
     scenario = Scenario(
         followers=followers,
         positions=positions,
@@ -264,8 +266,7 @@ def _swarm(
         positions = np.array([t.position for t in spec.followers]) if all(given) else None
         return _followers(spec.followers, source), positions
     if spec.followers.file is not None:
-        path = Path(spec.followers.file)
-        return read_swarm(path if path.is_absolute() else base_dir / path)
+        return read_swarm(_swarm_path(spec, base_dir))
     generator = spec.followers.random
     assert generator is not None
     seed = spec.simulation.seed if generator.seed is None else generator.seed
@@ -274,6 +275,13 @@ def _swarm(
         return tuple(random_followers(generator.n, seed=seed, **ranges)), None
     except ParameterError as error:
         raise ScenarioError(source, f"followers.random.ranges.{error.field}", error.rule) from None
+
+
+def _swarm_path(spec: ScenarioFile, base_dir: Path) -> Path:
+    """Where a ``[followers] file`` is: its path, relative to ``base_dir`` unless absolute."""
+    assert isinstance(spec.followers, FollowerSource) and spec.followers.file is not None
+    path = Path(spec.followers.file)
+    return path if path.is_absolute() else base_dir / path
 
 
 def _followers(tables: Sequence[FollowerTable], source: str) -> tuple[Follower, ...]:
