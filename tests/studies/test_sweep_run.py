@@ -136,7 +136,10 @@ def test_rows_agree_with_swarmnav_run_of_the_exported_point(small, tmp_path):
 
 
 def test_a_failed_run_is_recorded_and_does_not_stop_the_sweep(tmp_path):
-    text = SMALL.replace('"followers.*.sigma" = [-1.0, 1.0]', '"followers.*.sigma" = [1.0, 3.0]')
+    # each value is valid with the other axes at their first value (so the sweep starts), but
+    # min_radius 3.5 m with inner_radius 3 m breaks the radii's order: 2 speeds x 2 repeats fail
+    axes = '"followers.1.min_radius" = [2.0, 3.5]\n"followers.1.inner_radius" = [4.0, 3.0]'
+    text = SMALL.replace('"followers.*.sigma" = [-1.0, 1.0]', axes)
     path = write(tmp_path, text)
     done = subprocess.run(
         [*COMMAND, "sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1"],
@@ -148,15 +151,17 @@ def test_a_failed_run_is_recorded_and_does_not_stop_the_sweep(tmp_path):
     assert done.returncode == 1, done.stderr
     frame = load_sweep(tmp_path / "out")
     failed = frame[frame["status"] == "failed"]
-    assert len(frame) == 8 and len(failed) == 4
-    assert (failed["followers.*.sigma"] == 3.0).all()
-    assert failed["error"].str.contains(r"follower 1: sigma: must satisfy \|sigma\| <= 1").all()
+    assert len(frame) == 16 and len(failed) == 4
+    assert (failed["followers.1.min_radius"] == 3.5).all()
+    assert (failed["followers.1.inner_radius"] == 3.0).all()
+    rule = r"follower 1: min_radius: must be smaller than inner_radius \(3.5 >= 3\)"
+    assert failed["error"].str.contains(rule).all()
     assert frame.loc[frame["status"] == "done", "connected_always"].notna().all()
     state = run_sweep(path, tmp_path / "out", workers=1)
     assert state.done == 0  # failed runs are recorded, not retried...
     state = run_sweep(path, tmp_path / "out", workers=1, retry_failed=True)
     assert (state.done, state.failed) == (4, 4)  # ...unless asked
-    assert len(load_sweep(tmp_path / "out")) == 8
+    assert len(load_sweep(tmp_path / "out")) == 16
 
 
 def test_a_folder_of_another_sweep_is_refused(small, tmp_path):

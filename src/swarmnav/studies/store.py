@@ -114,7 +114,7 @@ class SweepStore:
     def _check_manifest(self) -> None:
         path = self.folder / MANIFEST
         if path.exists():
-            old = json.loads(path.read_text())
+            old = read_manifest(path)
             if any(old.get(k) != self.manifest[k] for k in ("format", "sweep", "base")):
                 raise SweepError(
                     str(self.folder),
@@ -196,11 +196,33 @@ def _typed(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def _read_parts(paths: list[Path], columns: list[str] | None = None) -> pd.DataFrame:
-    frames = [pd.read_parquet(p, columns=columns) for p in paths]
+    frames = [_read_part(p, columns) for p in paths]
     frames = [f for f in frames if len(f)]
     if not frames:
         return pd.DataFrame(columns=columns or [])
     return pd.concat(frames, ignore_index=True)
+
+
+def _read_part(path: Path, columns: list[str] | None) -> pd.DataFrame:
+    try:
+        return pd.read_parquet(path, columns=columns)
+    except Exception as error:  # pyarrow raises many kinds; all mean a damaged part
+        message = " ".join(str(error).split())[:200] or type(error).__name__
+        raise SweepError(
+            str(path),
+            f"cannot be read ({message}); delete it and run the sweep again to redo its runs",
+        ) from None
+
+
+def read_manifest(path: Path) -> dict[str, Any]:
+    """A results folder's ``sweep.json``; :class:`SweepError` when it is damaged."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (ValueError, UnicodeDecodeError) as error:
+        raise SweepError(str(path), f"is not valid JSON ({error})") from None
+    if not isinstance(data, dict):
+        raise SweepError(str(path), "is not a sweep manifest (not a JSON object)")
+    return data
 
 
 def _latest(frame: pd.DataFrame) -> pd.DataFrame:
@@ -221,7 +243,7 @@ def load_sweep(folder: str | Path) -> pd.DataFrame:
     manifest_path = folder / MANIFEST
     if not manifest_path.is_file():
         raise SweepError(str(folder), f"not a sweep results folder (no {MANIFEST})")
-    manifest = json.loads(manifest_path.read_text())
+    manifest = read_manifest(manifest_path)
     frame = _read_parts(part_files(folder / RESULTS))
     frame = _typed(frame) if frame.empty else _latest(frame)
     frame.attrs["sweep"] = manifest

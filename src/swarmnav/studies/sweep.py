@@ -139,16 +139,19 @@ class Sweep:
         return scenario_from_dict(self.scenario_dict(run, seeds, drawn), self.base_source)
 
     def check_values(self) -> None:
-        """Check, before any run, that ``[set]`` and every value of every axis (each alone
-        over the base and ``[set]``) and the bounds of every ``[random]`` range give a valid
-        scenario; raises :class:`ScenarioError` naming the table, the path and the value."""
-        self._check("set", {}, "")
+        """Check, before any run, that the first run (``[set]`` and every axis at its first
+        value), every value of every axis (the others at their first) and both ends of every
+        ``[random]`` range give valid scenarios; raises :class:`ScenarioError` naming the
+        table, the path and the value. A run can still fail for a combination of values."""
+        first = {path: values[0] for path, values in self.spec.axes.items()}
+        where = "set" if not first else "the first run ([set], every axis at its first value)"
+        self._check(where, first, "")
         for path, values in self.spec.axes.items():
-            for value in values:
-                self._check(f'axes."{path}"', {path: value}, f"value {value!r}: ")
+            for value in values[1:]:
+                self._check(f'axes."{path}"', {**first, path: value}, f"value {value!r}: ")
         for path, dist in self.spec.random.items():
             for value in _bounds(dist):
-                self._check(f'random."{path}"', {path: value}, f"value {value!r}: ")
+                self._check(f'random."{path}"', {**first, path: value}, f"value {value!r}: ")
 
     def _check(self, where: str, params: dict[str, Any], what: str) -> None:
         run = RunSpec("", 0, 0, params)
