@@ -135,6 +135,7 @@ def test_view_plot_export_and_animate_a_streamed_run(work: dict[str, Any]) -> No
         assert_clean(proc)
     assert "swarm-data" in (out / "viewer.html").read_text(encoding="utf-8")
     assert len(list(out.glob("fig*.svg"))) == 6
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []  # nothing staged
     frames = pd.read_parquet(out / "frames.parquet")
     result = swarmnav.load_run(out)
     assert len(frames) == len(result.times) * (result.scenario.n + 1)

@@ -118,6 +118,7 @@ def plot(
 ) -> None:
     """Redraw every figure of the run into RUN_DIR from its saved trajectory (no simulation)."""
     from ..results.run_files import PLOT_MAX_FRAMES, thinned
+    from ..results.run_folder import staged_files
     from ..viz.figures import FORMATS, write_figures
 
     fmt = _choice("--format", fmt, FORMATS)
@@ -125,8 +126,10 @@ def plot(
     if not 10 <= resolution <= 1200:
         raise BadInput(f"--dpi must be from 10 to 1200 (got {resolution})")
     result = thinned(load_run_dir(run_dir), PLOT_MAX_FRAMES)
-    for path in write_figures(result, run_dir, fmt=fmt, dpi=int(resolution)):
-        print(f"wrote {path}")
+    with staged_files(run_dir) as staging:  # all the figures replaced at once, or none
+        written = write_figures(result, staging, fmt=fmt, dpi=int(resolution))
+    for path in written:
+        print(f"wrote {run_dir / path.name}")
 
 
 @app.command()

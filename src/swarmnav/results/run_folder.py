@@ -76,11 +76,38 @@ def staged_run(out: Path, force: bool = False, option: str = "--out") -> Iterato
         release(lock, lock_path)
 
 
-def _swap(staging: Path, out: Path) -> None:
-    """Rename ``staging`` onto ``out`` (the earlier folder removed), uninterruptibly."""
+@contextlib.contextmanager
+def staged_files(folder: Path) -> Iterator[Path]:
+    """A hidden folder inside ``folder`` to write several files into; they are moved into
+    ``folder`` together, uninterruptibly, when the block succeeds, and the hidden folder is
+    removed in every case (an interrupted ``swarmnav plot`` leaves the old figures)."""
+    try:
+        staging = Path(tempfile.mkdtemp(prefix=".staged.", dir=folder))
+    except OSError as error:  # named by the folder asked for, not the temporary one
+        raise OSError(error.errno, error.strerror, str(folder)) from None
+    try:
+        yield staging
+        with _signals_held():
+            for path in sorted(staging.iterdir()):
+                os.replace(path, Path(folder) / path.name)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM held back (delivered after the block) where the system allows."""
     mask = getattr(signal, "pthread_sigmask", lambda how, signals: set())
     previous = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
     try:
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, previous)
+
+
+def _swap(staging: Path, out: Path) -> None:
+    """Rename ``staging`` onto ``out`` (the earlier folder removed), uninterruptibly."""
+    with _signals_held():
         if out.exists():
             old = out.parent / f".{out.name}.{os.getpid()}.old"
             os.rename(out, old)
@@ -88,5 +115,3 @@ def _swap(staging: Path, out: Path) -> None:
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.rename(staging, out)
-    finally:
-        mask(signal.SIG_SETMASK, previous)

@@ -299,11 +299,17 @@ def _as_floats(values: list[Any]) -> list[Any]:
 
 
 def _unique(values: list[Any], source: str, where: str) -> list[Any]:
-    seen: list[Any] = []
+    hashed: set[Any] = set()
+    others: list[Any] = []  # lists and tables, which cannot be hashed
     for value in values:
-        if value in seen:
+        try:
+            seen = value in hashed
+            hashed.add(value)
+        except TypeError:
+            seen = value in others
+            others.append(value)
+        if seen:
             raise ScenarioError(source, where, f"value {value!r} is given twice")
-        seen.append(value)
     return values
 
 
