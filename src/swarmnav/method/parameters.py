@@ -29,9 +29,14 @@ from functools import cached_property
 import numpy as np
 
 from ..util.errors import ParameterError
+from .theorems import corrected_speed_cap
 
 SQRT5_2_SQRT3 = math.sqrt(5.0) * (2.0 + math.sqrt(3.0))
 SQRT_9_2_SQRT6 = math.sqrt(9.0 + 2.0 * math.sqrt(6.0))
+
+GAINS = ("paper", "corrected")
+"""The choices of ``[method] gains``: eq. (9) as printed, or with ``V`` capped so that
+Theorem 4 holds whatever ``min_radius`` (:func:`swarmnav.method.theorems.corrected_speed_cap`)."""
 
 PARAMETER_NAMES = (
     "sensing_radius",
@@ -104,7 +109,11 @@ class Follower:
     @cached_property
     def gains(self) -> Gains:
         """The derived gains ``h, V, a, a', l`` of eq. (9)."""
-        columns = gain_columns(_columns_of(self.as_dict()))
+        return self.gains_for("paper")
+
+    def gains_for(self, gains: str) -> Gains:
+        """The derived gains under one of :data:`GAINS` (``"paper"``: :attr:`gains`)."""
+        columns = gain_columns(_columns_of(self.as_dict()), gains)
         return Gains(**{name: float(values[0]) for name, values in columns.items()})
 
     def as_dict(self) -> dict[str, float]:
@@ -148,14 +157,19 @@ def parameter_problem(columns: Mapping[str, np.ndarray]) -> tuple[int, str, str]
     return row, field, describe(row)
 
 
-def gain_columns(columns: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+def gain_columns(columns: Mapping[str, np.ndarray], gains: str = "paper") -> dict[str, np.ndarray]:
     """The gains of eq. (9) for followers given as columns: ``h`` (m), ``V`` (m/s), ``a`` and
-    ``a_inner`` (1/s), ``l``; each an array over followers."""
+    ``a_inner`` (1/s), ``l``; each an array over followers. ``gains`` is one of :data:`GAINS`:
+    ``"corrected"`` also caps ``V`` by :func:`swarmnav.method.theorems.corrected_speed_cap`."""
+    if gains not in GAINS:
+        raise ParameterError("gains", f"must be one of {', '.join(GAINS)} (got {gains!r})")
     rho, outer = columns["sensing_radius"], columns["outer_radius"]
     inner, low = columns["inner_radius"], columns["min_radius"]
     accel = columns["max_accel"]
     h = np.minimum(rho - outer, inner - low)
     V = np.minimum(columns["max_speed"], np.sqrt(accel * h / SQRT5_2_SQRT3))
+    if gains == "corrected":
+        V = np.minimum(V, corrected_speed_cap(accel, inner, low))
     l = np.minimum(1.0, (outer - inner) * accel / (2.0 * SQRT_9_2_SQRT6 * V**2))  # noqa: E741
     return {"h": h, "V": V, "a": V / (rho - outer), "a_inner": V / (inner - low), "l": l}
 
@@ -177,27 +191,30 @@ RHO, OUTER, INNER, MIN, U, A, K, SIGMA, A_OUT, A_IN, L, V, BAND_GAIN, K_PHI = ra
 N_COLUMNS = 14
 
 
-def parameter_table(followers: Sequence[Follower]) -> np.ndarray:
+def parameter_table(followers: Sequence[Follower], gains: str = "paper") -> np.ndarray:
     """Followers as a struct-of-arrays table, shape ``(n + 1, N_COLUMNS)``.
 
     Row ``i`` is follower ``i`` (1-based, as in the paper); row 0 stands for the leader and is
     all zeros. Columns: ``RHO, OUTER, INNER, MIN, U, A, K, SIGMA`` (the parameters), then the
     gains ``A_OUT`` (a), ``A_IN`` (a'), ``L`` (l) and ``V``, and two constants of the law:
     ``BAND_GAIN`` (``2 l / (rho' - rho'')``, 1/m) and ``K_PHI`` (``sqrt(1 - k^2)``).
+    ``gains`` is one of :data:`GAINS`.
     """
     values = np.array(list(map(operator.attrgetter(*PARAMETER_NAMES), followers)), dtype=float)
-    return table_from_columns(dict(zip(PARAMETER_NAMES, values.reshape(-1, 8).T, strict=True)))
+    columns = dict(zip(PARAMETER_NAMES, values.reshape(-1, 8).T, strict=True))
+    return table_from_columns(columns, gains)
 
 
-def table_from_columns(columns: Mapping[str, np.ndarray]) -> np.ndarray:
+def table_from_columns(columns: Mapping[str, np.ndarray], gains: str = "paper") -> np.ndarray:
     """:func:`parameter_table` for followers given as validated columns."""
     n = len(columns["sensing_radius"])
     table = np.zeros((n + 1, N_COLUMNS))
     for col, name in enumerate(PARAMETER_NAMES):
         table[1:, col] = columns[name]
-    gains = gain_columns(columns)
-    table[1:, A_OUT], table[1:, A_IN] = gains["a"], gains["a_inner"]
-    table[1:, L], table[1:, V] = gains["l"], gains["V"]
-    table[1:, BAND_GAIN] = 2.0 * gains["l"] / (columns["outer_radius"] - columns["inner_radius"])
+    derived = gain_columns(columns, gains)
+    table[1:, A_OUT], table[1:, A_IN] = derived["a"], derived["a_inner"]
+    table[1:, L], table[1:, V] = derived["l"], derived["V"]
+    band = columns["outer_radius"] - columns["inner_radius"]
+    table[1:, BAND_GAIN] = 2.0 * derived["l"] / band
     table[1:, K_PHI] = np.sqrt(1.0 - columns["k"] ** 2)
     return table
