@@ -9,9 +9,13 @@ from typing import Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
+from ..method.guarantees import LIMIT
+from ..method.parameters import GAINS, parameter_table, table_leader_speed_bound
 from ..method.placement import assumption1_problems
+from ..method.theorems import table_max_stable_dt
 from ..scenario.scenario import Scenario, builtin_names, load_scenario, summarize
 from ..util.errors import ParameterError
 from .app import EXIT_BROKEN, EXIT_OK, BadInput, ProgressBar, ScenarioArgument, app, fail
@@ -42,6 +46,7 @@ def run(
     from ..results.run_files import save_run
 
     sc = load_scenario(scenario)
+    warn_unstable_dt(sc)
     _prepare_out(out)
     sink = frame_sink(sc, out, stream)
     with ProgressBar("simulating", "steps", enabled=not quiet and sys.stderr.isatty()) as update:
@@ -67,19 +72,35 @@ def check(
     scenario: ScenarioArgument,
     as_json: Annotated[bool, typer.Option("--json", help="One JSON object on stdout.")] = False,
 ) -> None:
-    """Validate SCENARIO only: the leader bound, each follower's gains and Assumption 1.
+    """Validate SCENARIO only: the leader bound (under both gains), each follower's gains and
+    Theorem 4, Assumption 1, reachability from the leader and the largest stable dt.
 
-    Exit status 0 when valid, 2 when not (Assumption 1 problems are listed as well).
+    Exit status 0 when `run` would accept it, 2 when not (every problem is listed as well).
     """
     sc = load_scenario(scenario, check_placement=False)
-    problems = assumption1_problems(sc.positions, sc.followers)
+    problems = assumption1_problems(sc.positions, sc.followers, sc.table)
     summary = _check_summary(sc, problems)
     if as_json:
         print(json.dumps(summary, indent=2))
     else:
         _print_check(sc, summary)
+    warn_unstable_dt(sc)
     if problems:
         fail(f"{sc.source}: followers: Assumption 1 violated: " + summarize(problems))
+    if sc.unsafe_reasons and not sc.allow_unsafe:
+        fail(f"{sc.source}: followers: outside the guarantees: " + summarize(sc.unsafe_reasons))
+
+
+def warn_unstable_dt(sc: Scenario) -> None:
+    """One line on stderr when ``dt`` is above ``max_stable_dt`` (the run is still made)."""
+    limit = table_max_stable_dt(sc.table)
+    if sc.dt > limit:
+        print(
+            f"swarmnav: warning: {sc.source}: simulation.dt = {sc.dt:g} s is above "
+            f"max_stable_dt = 1 / max_i max(a_i, a'_i) = {limit:.6g} s: the discrete run may "
+            "break guarantees the continuous method keeps",
+            file=sys.stderr,
+        )
 
 
 @app.command()
@@ -134,32 +155,69 @@ def scenarios() -> None:
 
 
 def _check_summary(sc: Scenario, problems: list[str]) -> dict[str, Any]:
+    bounds = {
+        kind: sc.leader_speed_bound
+        if kind == sc.gains
+        else table_leader_speed_bound(parameter_table(sc.followers, kind))
+        for kind in GAINS
+    }
     return {
         "scenario": sc.source,
         "n_followers": sc.n,
+        "gains": sc.gains,
         "leader_speed_bound": sc.leader_speed_bound,
+        "leader_speed_bounds": bounds,
         "leader_speed": sc.leader_speed,
         "guarantees_apply": not sc.unsafe,
+        "unsafe_reasons": sc.unsafe_reasons,
+        "dt": sc.dt,
+        "max_stable_dt": table_max_stable_dt(sc.table),
         "steps": sc.steps,
         "placement_generated": sc.placement_generated,
-        "followers": [{"number": i, **vars(f.gains)} for i, f in enumerate(sc.followers, start=1)],
-        "assumption1": {"ok": not problems, "problems": problems},
+        "followers": [_follower_entry(sc, i) for i in range(1, sc.n + 1)],
+        "assumption1": {
+            "ok": not problems,
+            "problems": problems,
+            "reachable": not sc.unreachable,
+            "unreachable": sc.unreachable,
+        },
     }
+
+
+def _follower_entry(sc: Scenario, number: int) -> dict[str, Any]:
+    """Follower ``number``'s gains (those in use) and Theorem 4 for its parameters."""
+    sup = float(sc.theorem4_sup[number - 1])
+    gains = sc.followers[number - 1].gains_for(sc.gains)
+    theorem4 = {"holds": sup <= LIMIT, "sup_accel_ratio": sup}
+    return {"number": number, **vars(gains), "theorem4": theorem4}
 
 
 def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
     console = Console()
     console.print(f"[bold]{sc.source}[/]: {sc.n} followers, {sc.steps} steps of {sc.dt:g} s")
+    too_fast = sc.leader_speed > sc.leader_speed_bound * LIMIT
     console.print(
-        f"leader speed bound U_leader = min V_i = {sc.leader_speed_bound:.6g} m/s; "
-        f"leader speed {sc.leader_speed:.6g} m/s"
-        + ("" if not sc.unsafe else " [red](above the bound: guarantees do not apply)[/]")
+        f"leader speed bound U_leader = min V_i = {sc.leader_speed_bound:.6g} m/s "
+        f"({sc.gains} gains); leader speed {sc.leader_speed:.6g} m/s"
+        + ("" if not too_fast else " [red](above the bound: guarantees do not apply)[/]")
     )
-    table = Table("follower", "h [m]", "V [m/s]", "a [1/s]", "a' [1/s]", "l")
+    bounds = summary["leader_speed_bounds"]
+    console.print(
+        "leader speed bound with the paper's gains {paper:.6g} m/s, with the corrected gains "
+        "{corrected:.6g} m/s".format(**bounds)
+    )
+    console.print(
+        f"max_stable_dt = 1 / max_i max(a_i, a'_i) = {summary['max_stable_dt']:.6g} s "
+        f"(dt = {sc.dt:g} s)"
+    )
+    table = Table("follower", "h [m]", "V [m/s]", "a [1/s]", "a' [1/s]", "l", "Thm 4 sup |du/dt|/A")
     for entry in summary["followers"][:SUMMARY_ROWS]:
+        theorem4 = entry["theorem4"]
+        sup = f"{theorem4['sup_accel_ratio']:.4g}"
         table.add_row(
             str(entry["number"]),
             *(f"{entry[key]:.6g}" for key in ("h", "V", "a", "a_inner", "l")),
+            sup if theorem4["holds"] else f"[red]{sup} (fails)[/]",
         )
     console.print(table)
     if sc.n > SUMMARY_ROWS:
@@ -172,6 +230,10 @@ def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
         console.print("Assumption 1: [red]violated[/]")
         for problem in problems:
             console.print(f"  - {problem}")
+    if summary["assumption1"]["reachable"]:
+        console.print("every follower reachable from the leader through band links: [green]yes[/]")
+    for reason in summary["unsafe_reasons"]:
+        console.print(f"[red]outside the guarantees[/]: {escape(reason)}")
 
 
 def _print_summary(result: Any, out: Path) -> None:
@@ -209,7 +271,7 @@ def _print_summary(result: Any, out: Path) -> None:
         status = "[green]held[/]" if entry["held"] else f"[red]broke[/] {entry['first_violation']}"
         console.print(f"{name:13s} {status}")
     if not report["guarantees_apply"]:
-        console.print("[yellow]leader faster than the bound: the guarantees do not apply[/]")
+        console.print("[yellow]allow_unsafe: the guarantees do not apply to this run[/]")
     console.print(f"wrote {out}/report.json, trajectory.npz and figures")
 
 

@@ -4,6 +4,11 @@ Positions are ``(n + 1, 3)`` arrays in m: row 0 the leader, row ``i`` follower `
 Assumption 1: for every follower ``i`` some other agent lies in its band
 ``rho''_i < |x_j - x_i| < rho'_i`` and none lies within ``rho''_i``; some follower has the
 leader in its band. The initial sensing graph must also be leader semi-connected.
+
+Assumption 1 does not ensure that every follower ever selects a target: a resting follower
+selects only when a moving agent crosses its spheres, so a group of followers that have only
+each other in their bands never moves (docs/method.md). :func:`band_unreachable` finds them:
+the followers that cannot be reached from the leader along "is in the band of" links.
 """
 
 from __future__ import annotations
@@ -73,6 +78,46 @@ def assumption1_problems(
             f"{who} {listed}{more}: not reachable from the leader in the initial sensing graph"
         )
     return problems
+
+
+def band_unreachable(
+    positions: np.ndarray, followers: Sequence[Follower], table: np.ndarray | None = None
+) -> list[int]:
+    """The followers (numbers, ascending) that cannot be reached from the leader along
+    "is in the band of" links: ``j -> i`` when ``rho''_i < |x_j - x_i| < rho'_i``.
+
+    Only an agent in a follower's band can start it (by leaving the band as it moves), so a
+    follower not reached this way may never select a target. O(n log n) with a KD-tree.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+    from scipy.spatial import cKDTree
+
+    positions = np.asarray(positions, dtype=float)
+    table = parameter_table(followers) if table is None else table
+    first, second, d = _close_pairs(cKDTree(positions), float(table[1:, OUTER].max()))
+    sources, sinks = [], []
+    for me, other in ((first, second), (second, first)):
+        band = (me > 0) & (d > table[me, INNER]) & (d < table[me, OUTER])
+        sources.append(other[band])
+        sinks.append(me[band])
+    src, dst = np.concatenate(sources), np.concatenate(sinks)
+    n_agents = len(positions)
+    links = coo_matrix((np.ones(len(src)), (src, dst)), shape=(n_agents, n_agents)).tocsr()
+    reached = np.zeros(n_agents, dtype=bool)
+    reached[breadth_first_order(links, 0, directed=True, return_predecessors=False)] = True
+    return [int(i) for i in np.flatnonzero(~reached)]
+
+
+def describe_unreachable(unreachable: Sequence[int], limit: int = 20) -> str:
+    """One line naming the followers :func:`band_unreachable` found and why it matters."""
+    listed = ", ".join(str(i) for i in unreachable[:limit])
+    more = f" and {len(unreachable) - limit} more" if len(unreachable) > limit else ""
+    who = "follower" if len(unreachable) == 1 else "followers"
+    return (
+        f"{who} {listed}{more}: cannot be reached from the leader through 'is in the band of' "
+        "links, so may never select a target (the connectivity theorem does not apply)"
+    )
 
 
 def _close_pairs(tree: Any, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

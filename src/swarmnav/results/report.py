@@ -26,6 +26,7 @@ def build_report(result: SimulationResult) -> dict[str, Any]:
         "leader_speed_bound": sc.leader_speed_bound,
         "leader_speed": sc.leader_speed,
         "guarantees_apply": not sc.unsafe,
+        "gains": sc.gains,
         "dt": sc.dt,
         "duration": sc.duration,
         "steps": sc.steps,

@@ -30,7 +30,7 @@ def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
     """What ``trajectory.npz`` holds. Agent axes: 0 is the leader, ``i`` follower ``i``."""
     sc = result.scenario
     table = sc.table[1:]
-    gains = gain_columns(dict(zip(PARAMETER_NAMES, table[:, :8].T, strict=True)))
+    gains = gain_columns(dict(zip(PARAMETER_NAMES, table[:, :8].T, strict=True)), sc.gains)
     return {
         "times": result.times,
         "positions": result.positions,
@@ -56,6 +56,7 @@ def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
         "graph_every": np.int64(sc.graph_every or 0),
         "metrics_every": np.int64(-1 if sc.metrics_every is None else sc.metrics_every),
         "allow_unsafe": np.bool_(sc.allow_unsafe),
+        "gains_kind": np.array(sc.gains),
         "placement_generated": np.bool_(sc.placement_generated),
         "source": np.array(sc.source),
         "description": np.array(sc.description),
@@ -99,6 +100,7 @@ def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
         source=str(data["source"]),
         description=str(data["description"]),
         placement_generated=bool(data["placement_generated"]),
+        gains=str(data["gains_kind"]) if "gains_kind" in data else "paper",
     )
     violations = {
         str(name): None

@@ -17,9 +17,16 @@ from typing import Any
 
 import numpy as np
 
+from ..method.guarantees import LIMIT
 from ..method.leader import LeaderPath, from_segments, from_waypoints
 from ..method.parameters import Follower, parameter_table, table_leader_speed_bound
-from ..method.placement import assumption1_problems, generate_placement
+from ..method.placement import (
+    assumption1_problems,
+    band_unreachable,
+    describe_unreachable,
+    generate_placement,
+)
+from ..method.theorems import table_accel_sup
 from ..util.compare import dataclass_equal
 from ..util.errors import ParameterError, PlacementError, ScenarioError
 from ..util.strict import validated
@@ -44,9 +51,11 @@ SMALL_SWARM = 48
 class Scenario:
     """A complete, validated scenario.
 
-    ``positions`` (m, shape (n + 1, 3)) has the leader in row 0. ``leader_speed`` (m/s) is the
-    leader's fastest segment; ``unsafe`` is true when it exceeds the bound and the scenario
-    allowed it, in which case the guarantees do not apply.
+    ``positions`` (m, shape (n + 1, 3)) has the leader in row 0.     ``leader_speed`` (m/s) is the
+    leader's fastest segment. ``gains`` is ``"paper"`` or ``"corrected"`` (``[method] gains``).
+    ``unsafe`` is true when the guarantees do not apply (:attr:`unsafe_reasons`: the leader
+    above the bound, a follower outside Theorem 4, a follower the leader cannot reach) and the
+    scenario allowed it.
     """
 
     __eq__ = dataclass_equal
@@ -64,6 +73,7 @@ class Scenario:
     source: str = "<scenario>"
     description: str = ""
     placement_generated: bool = False
+    gains: str = "paper"
 
     @property
     def n(self) -> int:
@@ -79,7 +89,7 @@ class Scenario:
     def table(self) -> np.ndarray:
         """The followers as a parameter table
         (:func:`swarmnav.method.parameters.parameter_table`)."""
-        return parameter_table(self.followers)
+        return parameter_table(self.followers, self.gains)
 
     @property
     def leader_speed_bound(self) -> float:
@@ -105,10 +115,49 @@ class Scenario:
             return 1
         return max(1, math.ceil(4000 / self.record_every))
 
+    @cached_property
+    def theorem4_sup(self) -> np.ndarray:
+        """Per follower, the supremum of ``|du/dt| / A`` inside ``rho''`` under the gains in
+        use (:func:`swarmnav.method.theorems.inner_accel_sup`); Theorem 4 holds where <= 1."""
+        return table_accel_sup(self.table)
+
+    @cached_property
+    def unreachable(self) -> list[int]:
+        """Followers the leader cannot reach through "is in the band of" links
+        (:func:`swarmnav.method.placement.band_unreachable`); none for a generated placement,
+        which is built along such links."""
+        if self.placement_generated:
+            return []
+        return band_unreachable(self.positions, self.followers, self.table)
+
+    @cached_property
+    def unsafe_reasons(self) -> list[str]:
+        """Why the guarantees do not apply to this scenario, one line each (empty: they do)."""
+        reasons = []
+        if self.leader_speed > self.leader_speed_bound * (1.0 + SPEED_TOLERANCE):
+            reasons.append(
+                f"leader.speed: {self.leader_speed:.6g} m/s exceeds the leader speed bound "
+                f"U_leader = min V_i = {self.leader_speed_bound:.6g} m/s"
+            )
+        broken = np.flatnonzero(self.theorem4_sup > LIMIT) + 1
+        if len(broken):
+            values = ", ".join(f"{self.theorem4_sup[i - 1]:.4g}" for i in broken[:20])
+            who = "follower" if len(broken) == 1 else "followers"
+            numbers = ", ".join(str(i) for i in broken[:20])
+            more = f" and {len(broken) - 20} more" if len(broken) > 20 else ""
+            reasons.append(
+                f"{who} {numbers}{more}: Theorem 4 (|du/dt| < A) fails for its parameters, "
+                f"sup |du/dt|/A inside inner_radius = {values} (min_radius too small next to "
+                f'inner_radius; [method] gains = "corrected" keeps it)'
+            )
+        if self.unreachable:
+            reasons.append(describe_unreachable(self.unreachable))
+        return reasons
+
     @property
     def unsafe(self) -> bool:
-        """Whether the leader goes faster than the bound (the guarantees do not apply)."""
-        return self.leader_speed > self.leader_speed_bound * (1.0 + SPEED_TOLERANCE)
+        """Whether the guarantees do not apply (see :attr:`unsafe_reasons`)."""
+        return bool(self.unsafe_reasons)
 
     def with_changes(self, **changes: Any) -> Scenario:
         """A copy with some fields replaced (not re-validated)."""
@@ -127,7 +176,9 @@ def load_scenario(path_or_name: str | Path, check_placement: bool = True) -> Sce
     """Load a scenario from a TOML file or a built-in name (see :func:`builtin_names`).
 
     With ``check_placement=False`` a placement that breaks Assumption 1 is accepted (use
-    :func:`swarmnav.assumption1_problems` to list what is wrong); the guarantees need it.
+    :func:`swarmnav.assumption1_problems` to list what is wrong), and so is a scenario outside
+    the guarantees (:attr:`Scenario.unsafe_reasons`) without ``allow_unsafe``; the guarantees
+    need both.
     """
     text, source = scenario_text(path_or_name)
     return parse_scenario(text, source, check_placement)
@@ -170,6 +221,9 @@ def scenario_from_dict(
 ) -> Scenario:
     """Validate a scenario given as the dict a TOML file parses to.
 
+    A scenario outside the guarantees (:attr:`Scenario.unsafe_reasons`) is refused unless it
+    sets ``allow_unsafe = true`` or ``check_placement`` is false.
+
     ``base_dir`` is where a ``[followers] file`` is looked for when its path is relative
     (default: the folder of ``source`` if it is a file, else the working folder).
     """
@@ -177,7 +231,7 @@ def scenario_from_dict(
     if base_dir is None:
         base_dir = Path(source).parent if Path(source).is_file() else Path(".")
     followers, given = _swarm(spec, source, Path(base_dir))
-    table = parameter_table(followers)
+    table = parameter_table(followers, spec.method.gains)
     bound = table_leader_speed_bound(table)
     leader = _leader(spec.leader, bound, source)
     allow_unsafe = spec.allow_unsafe or spec.leader.allow_unsafe or spec.simulation.allow_unsafe
@@ -203,8 +257,18 @@ def scenario_from_dict(
         source=source,
         description=spec.description or "",
         placement_generated=generated,
+        gains=spec.method.gains,
     )
     scenario.__dict__["table"] = table  # the cached property, already computed
+    reasons = scenario.unsafe_reasons
+    if reasons and check_placement and not allow_unsafe:
+        raise ScenarioError(
+            source,
+            "followers",
+            "outside the guarantees: "
+            + summarize(reasons)
+            + " (set allow_unsafe = true to run it anyway, without the guarantees)",
+        )
     return scenario
 
 

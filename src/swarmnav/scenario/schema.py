@@ -6,7 +6,7 @@ schema, in :mod:`.scenario`.
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, create_model, model_validator
 
@@ -90,10 +90,15 @@ class FollowerSource(Strict):
         return self
 
 
+class MethodTable(Strict):
+    gains: Literal["paper", "corrected"] = "paper"
+
+
 class ScenarioFile(Strict):
     simulation: SimulationTable
     leader: LeaderTable
     followers: Annotated[list[FollowerTable], Field(min_length=1)] | FollowerSource
+    method: MethodTable = Field(default_factory=MethodTable)
     allow_unsafe: bool = False
     name: str | None = None
     description: str | None = None
