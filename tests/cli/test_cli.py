@@ -315,7 +315,12 @@ def test_check_json(checks: dict[str, Any]) -> None:
         assert entry["number"] == number
         for key in ("h", "V", "a", "a_inner", "l"):
             assert entry[key] == pytest.approx(getattr(gains, key)), key
-    assert summary["assumption1"] == {"ok": True, "problems": []}
+    assert summary["assumption1"] == {
+        "ok": True,
+        "problems": [],
+        "reachable": True,
+        "unreachable": [],
+    }
 
 
 def test_check_text(checks: dict[str, Any]) -> None:

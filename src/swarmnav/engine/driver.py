@@ -114,7 +114,9 @@ def simulate(
     """
     started = time.perf_counter()
     table = scenario.table
-    state = EngineState.initial(scenario.positions)
+    # In coordinates relative to the leader's start, so that translation changes nothing
+    origin = np.asarray(scenario.positions[0], dtype=float).copy()
+    state = EngineState.initial(scenario.positions - origin)
     if targets is not None:
         state.target[:] = targets
         state.target[0] = NO_TARGET
@@ -133,6 +135,8 @@ def simulate(
         tick = time.perf_counter()
         _advance(scenario, table, state, frames, scratch, begin, end, threaded)
         metrics.append(chunk_metrics(scenario, state, frames, recorded))
+        if origin.any():
+            frames[1][...] += origin
         recorded += len(frames[0])
         sink.append(frames)
         chunk = _next_chunk(chunk, end - begin, time.perf_counter() - tick)
@@ -181,7 +185,6 @@ def _advance(
         int(end),
         int(scenario.steps),
         int(scenario.record_every),
-        int(scenario.graph_every or scenario.record_every),
     )
     advance = loop.advance_parallel if threaded else loop.advance_serial
     written, disconnected_at = advance(

@@ -4,7 +4,10 @@ Per step ``s`` (time ``s * dt``):
 
 1. resting followers pick targets from the crossings of the last step (:func:`select_step`);
 2. every follower with a target evaluates the law and its monitors (:func:`follower_step`);
-3. if the target tree is not whole, the sensing graph is checked every ``graph_every`` steps;
+3. if the target tree is not whole (a follower without a target, or a link beyond its
+   sensing radius), leader semi-connectivity is judged at this step: by the last search's
+   spanning tree if every follower still senses its parent in it, else by a new search
+   (:mod:`swarmnav.method.connectivity`), so a break is timed to the step;
 4. a frame is recorded every ``record_every`` steps and at the last step;
 5. unless ``s`` is the last step, every agent moves by explicit Euler.
 
@@ -27,7 +30,7 @@ import types
 import numpy as np
 from numba import njit, prange
 
-from ..method.connectivity import leader_semi_connected_grid
+from ..method.connectivity import certificate_holds, leader_semi_connected_tree
 from ..method.guarantees import ACCEL, DISTANCE, LIMIT, SPEED, VIOLATION_TOLERANCE
 from ..method.law_compiled import law
 from ..method.leader import leader_velocity
@@ -344,13 +347,13 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
 
     ``state`` is ``(pos, prev_pos, vel, target, t_select, u_prime, traveled, gap)``, updated
     in place; ``leader`` is ``(until, velocity)``; ``settings`` is ``(bound, dt, seed,
-    step_begin, step_end, total_steps, record_every, graph_every)``. Positions
+    step_begin, step_end, total_steps, record_every)``. Positions
     are double-buffered (each step writes the next ones beside the current); velocities are
     updated in place.
     """
     state_pos, state_prev_pos, state_vel, target, t_select, u_prime, traveled, gap = state
     until, leader_vel = leader
-    bound, dt, seed, step_begin, step_end, total_steps, record_every, graph_every = settings
+    bound, dt, seed, step_begin, step_end, total_steps, record_every = settings
     max_r_ratio, min_r, max_speed2, max_accel2, window_accel2 = monitors
     n_agents = state_pos.shape[0]
     cell = 0.0
@@ -364,6 +367,7 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     spare_pos = np.empty((n_agents, 3))
     visited = np.zeros(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
+    parent = np.full(n_agents, -1, dtype=np.int64)
     crossers = np.zeros(n_agents, dtype=np.int64)
     resting = _resting_followers(target)
     n_resting = len(resting)
@@ -387,14 +391,14 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
             table, pos, new_pos, vel, target, u_prime, dt, bound, t, s,
             max_r_ratio, min_r, max_speed2, max_accel2, window_accel2, first_time, first_value,
         )  # fmt: skip
-        is_frame = s % record_every == 0 or s == total_steps
         if (
             loose > 0
             and disconnected_at == math.inf
-            and (s % graph_every == 0 or is_frame)
-            and not leader_semi_connected_grid(table, pos, visited, queue)
+            and not certificate_holds(table, pos, parent)
+            and not leader_semi_connected_tree(table, pos, visited, queue, parent)
         ):
             disconnected_at = t
+        is_frame = s % record_every == 0 or s == total_steps
         if is_frame:
             record_args = (written, t, pos, vel, target, window_accel2)
             record(*frames, *record_args)

@@ -7,13 +7,14 @@ positions, the leader's segments): it derives its own gains and leader bound fro
 docs/method.md, evaluates the plain law (:func:`swarmnav.method.law.law_terms`), selects
 targets with the plain NumPy selection (:func:`swarmnav.method.selection.choose_target`, with
 its own tie-break key), writes its own tolerance, monitors and connectivity search, and so
-can see an error in any of them. Its step is the one of the README's "Discrete time":
+can see an error in any of them. Like the engine, it works in coordinates relative to the
+leader's start (so a translated scenario gives the same run). Its step is the one of the
+README's "Discrete time":
 
 1. resting followers pick targets from the crossings of the step just ended;
 2. every follower with a target evaluates the law at the current displacement, and the
    monitors check the new command;
-3. the sensing graph is searched when the target tree is not whole (every ``graph_every``
-   steps and at frames);
+3. the sensing graph is searched at every step at which the target tree is not whole;
 4. a frame is recorded every ``record_every`` steps and at the last step;
 5. every agent moves by explicit Euler.
 """
@@ -54,7 +55,9 @@ class _Swarm:
 
 
 def _swarm(scenario: Scenario) -> _Swarm:
-    """Gains of eq. 9 and the bound of eq. 2, from the parameters alone (docs/method.md)."""
+    """Gains of eq. 9 and the bound of eq. 2, from the parameters alone (docs/method.md);
+    with ``gains = "corrected"``, ``V`` is also capped at ``sqrt(A (rho'' - rho''') / g(x))``,
+    ``x = (rho'' - rho''') / rho'''`` (docs/method.md, "Corrected gains")."""
     raw = {
         name: np.array([np.nan] + [getattr(f, name) for f in scenario.followers])
         for name in (
@@ -73,6 +76,10 @@ def _swarm(scenario: Scenario) -> _Swarm:
     accel = raw["max_accel"]
     h = np.minimum(rho - outer, inner - low)
     v = np.minimum(raw["max_speed"], np.sqrt(accel * h / (math.sqrt(5) * (2 + math.sqrt(3)))))
+    if scenario.gains == "corrected":
+        x2 = ((inner - low) / low) ** 2
+        turn = np.where(x2 >= 2, x2 / np.sqrt(np.abs(x2 - 1) + (x2 < 2)), 2.0)
+        v = np.minimum(v, np.sqrt(accel * (inner - low) / turn))
     band_limit = (outer - inner) * accel / (2 * math.sqrt(9 + 2 * math.sqrt(6)) * v**2)
     return _Swarm(
         rho=rho,
@@ -130,7 +137,8 @@ def simulate_reference(
     started = time.perf_counter()
     swarm = _swarm(scenario)
     n_agents = scenario.n + 1
-    pos = np.array(scenario.positions, dtype=float)
+    origin = np.array(scenario.positions[0], dtype=float)
+    pos = np.array(scenario.positions, dtype=float) - origin
     prev_pos = pos.copy()
     vel = np.zeros_like(pos)
     target = np.full(n_agents, -1)
@@ -141,7 +149,6 @@ def simulate_reference(
     u_prime = np.zeros(n_agents)
     monitors = _Monitors.empty(n_agents)
     total = scenario.steps if steps is None else min(steps, scenario.steps)
-    graph_every = scenario.graph_every or scenario.record_every
     followers = np.arange(1, n_agents)
     frames: list[tuple] = []
     for s in range(total + 1):
@@ -168,13 +175,13 @@ def simulate_reference(
         if (
             not tree_whole
             and math.isinf(monitors.disconnected_at)
-            and (s % graph_every == 0 or is_frame)
             and not leader_semi_connected(swarm.rho, pos)
         ):
             monitors.disconnected_at = t
         if is_frame:
             theta = np.arccos(np.clip(cos_theta, -1.0, 1.0))
-            frames.append((t, pos.copy(), u.copy(), r, theta, monitors.window_accel.copy()))
+            frame = (t, pos + origin, u.copy(), r, theta, monitors.window_accel.copy())
+            frames.append(frame)
             monitors.window_accel[:] = 0.0
         if s < total:
             prev_pos, pos = pos, pos + scenario.dt * u

@@ -24,6 +24,39 @@ def leader_semi_connected_grid(table, pos, visited, queue):
     follower kept at ``r = rho`` up to rounding is not reported cut off. ``visited`` (bool)
     and ``queue`` (int64), one entry per agent, are work arrays; ``visited`` ends up marking
     the agents reached."""
+    parent = np.empty(pos.shape[0], dtype=np.int64)
+    return leader_semi_connected_tree(table, pos, visited, queue, parent)
+
+
+@njit(cache=True, inline="always")
+def _senses(table, pos, j, i):
+    """Whether follower ``i`` senses agent ``j`` (within the tolerance ``LIMIT``)."""
+    dx = pos[j, 0] - pos[i, 0]
+    dy = pos[j, 1] - pos[i, 1]
+    dz = pos[j, 2] - pos[i, 2]
+    reach = table[i, RHO] * LIMIT
+    return dx * dx + dy * dy + dz * dz <= reach * reach
+
+
+@njit(cache=True)
+def certificate_holds(table, pos, parent):
+    """Whether the spanning tree ``parent`` (agent -> the agent it senses, from
+    :func:`leader_semi_connected_tree`; -1 for none) still proves leader semi-connectivity:
+    every follower still senses its parent. O(n), with no grid; when it holds the graph is
+    leader semi-connected, and when it does not, a search must decide."""
+    for i in range(1, pos.shape[0]):
+        j = parent[i]
+        if j < 0 or not _senses(table, pos, j, i):
+            return False
+    return True
+
+
+@njit(cache=True)
+def leader_semi_connected_tree(table, pos, visited, queue, parent):
+    """:func:`leader_semi_connected_grid`, also writing the search tree to ``parent``
+    (int64 per agent: the agent each reached follower was reached from; -1 otherwise), a
+    certificate for :func:`certificate_holds`."""
+    parent[:] = -1
     reach_max = 0.0
     for i in range(1, pos.shape[0]):
         reach_max = max(reach_max, table[i, RHO] * LIMIT)
@@ -44,12 +77,9 @@ def leader_semi_connected_grid(table, pos, visited, queue):
                 i = items[k]
                 if visited[i] or i == 0:
                     continue
-                dx = pos[j, 0] - pos[i, 0]
-                dy = pos[j, 1] - pos[i, 1]
-                dz = pos[j, 2] - pos[i, 2]
-                reach = table[i, RHO] * LIMIT
-                if dx * dx + dy * dy + dz * dz <= reach * reach:
+                if _senses(table, pos, j, i):
                     visited[i] = True
+                    parent[i] = j
                     queue[tail] = i
                     tail += 1
     return tail == pos.shape[0]
