@@ -12,7 +12,7 @@ import pytest
 from helpers import changed, table_1_row
 
 import swarmnav as sn
-from swarmnav.engine.reference import simulate_reference
+from swarmnav.engine.reference import leader_semi_connected, simulate_reference
 from swarmnav.scenario.scenario import scenario_dict, scenario_from_dict
 
 EXAMPLES = Path(__file__).parents[2] / "examples"
@@ -142,3 +142,35 @@ def test_corrected_engine_and_reference_agree():
     engine, ref = sn.simulate(sc), simulate_reference(sc)
     np.testing.assert_allclose(engine.positions, ref.positions, atol=1e-9)
     assert engine.max_accel_ratio[1] == pytest.approx(ref.max_accel_ratio[1], rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_break_is_the_first_step_an_all_pairs_search_sees(seed):
+    """A leader ten times too fast cuts a random swarm: the engine's break time is the first
+    step at which the reference's all-pairs search finds the graph not leader semi-connected
+    (frames at every step, so the search sees every step), whatever the frame interval."""
+    followers = tuple(sn.random_followers(12, seed=seed))
+    positions = sn.generate_placement(followers, seed=seed)
+    bound = sn.leader_speed_bound(followers)
+    leader = sn.from_segments(positions[0], 10 * bound, [(20.0, [1.0, 0.2, 0.0])])
+    sc = sn.Scenario(
+        followers=followers,
+        positions=positions,
+        leader=leader,
+        dt=0.01,
+        duration=20.0,
+        seed=seed,
+        record_every=1,
+        allow_unsafe=True,
+    )
+    result = sn.simulate(sc)
+    rho = np.array([np.nan] + [f.sensing_radius for f in followers])
+    cut = [
+        t for t, p in zip(result.times, result.positions, strict=True)
+        if not leader_semi_connected(rho, p)
+    ]  # fmt: skip
+    assert cut, "the fast leader should cut the swarm"
+    assert result.violations["connectivity"].time == pytest.approx(cut[0], abs=1e-12)
+    sparse = sn.simulate(sc.with_changes(record_every=97))  # the same run, fewer frames
+    assert sparse.violations["connectivity"].time == pytest.approx(cut[0], abs=1e-12)
+    assert round(cut[0] / sc.dt) % 97 != 0

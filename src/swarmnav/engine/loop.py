@@ -6,7 +6,8 @@ Per step ``s`` (time ``s * dt``):
 2. every follower with a target evaluates the law and its monitors (:func:`follower_step`);
 3. if the target tree is not whole (a follower without a target, or a link beyond its
    sensing radius), leader semi-connectivity is judged at this step: by the last search's
-   spanning tree if every follower still senses its parent in it, else by a new search
+   spanning tree if every follower still senses its parent in it (only edges with a moving
+   end can have changed), else by a new search
    (:mod:`swarmnav.method.connectivity`), so a break is timed to the step;
 4. a frame is recorded every ``record_every`` steps and at the last step;
 5. unless ``s`` is the last step, every agent moves by explicit Euler.
@@ -30,7 +31,11 @@ import types
 import numpy as np
 from numba import njit, prange
 
-from ..method.connectivity import certificate_holds, leader_semi_connected_tree
+from ..method.connectivity import (
+    certificate_holds_moving,
+    leader_semi_connected_tree,
+    tree_children,
+)
 from ..method.guarantees import ACCEL, DISTANCE, LIMIT, SPEED, VIOLATION_TOLERANCE
 from ..method.law_compiled import law
 from ..method.leader import leader_velocity
@@ -56,6 +61,27 @@ def _resting_followers(target):
             members[k] = i
             k += 1
     return members
+
+
+@njit(cache=True)
+def _append(items, count, new, n_new):
+    """Append ``new[:n_new]`` to ``items[:count]``; returns the new count."""
+    for c in range(n_new):
+        items[count + c] = new[c]
+    return count + n_new
+
+
+@njit(cache=True)
+def _movers(target, members):
+    """Write the agents that move (the leader and the followers with a target) to the
+    start of ``members``; returns how many."""
+    members[0] = 0
+    count = 1
+    for i in range(1, len(target)):
+        if target[i] != NO_TARGET:
+            members[count] = i
+            count += 1
+    return count
 
 
 @njit(cache=True)
@@ -368,6 +394,10 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     visited = np.zeros(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
     parent = np.full(n_agents, -1, dtype=np.int64)
+    child_start = np.zeros(n_agents + 1, dtype=np.int64)
+    child_items = np.zeros(n_agents, dtype=np.int64)
+    movers = np.zeros(n_agents, dtype=np.int64)
+    n_movers = _movers(target, movers)
     crossers = np.zeros(n_agents, dtype=np.int64)
     resting = _resting_followers(target)
     n_resting = len(resting)
@@ -377,10 +407,13 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     for s in range(step_begin, step_end):
         t = s * dt
         if s >= 1 and n_resting > 0:
-            n_resting -= select_step(
+            selected = select_step(
                 table, prev_pos, pos, target, t_select, traveled, gap, grid_arrays,
                 inv_cell, floor_gap, seed, s, dt, scratch, crossers,
             )  # fmt: skip
+            n_resting -= selected
+            if selected > 0:
+                n_movers = _append(movers, n_movers, scratch[3], selected)
         new_pos = spare_pos
         lx, ly, lz = leader_velocity(until, leader_vel, t)
         vel[0, 0], vel[0, 1], vel[0, 2] = lx, ly, lz
@@ -394,10 +427,14 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
         if (
             loose > 0
             and disconnected_at == math.inf
-            and not certificate_holds(table, pos, parent)
-            and not leader_semi_connected_tree(table, pos, visited, queue, parent)
+            and not certificate_holds_moving(
+                table, pos, parent, child_start, child_items, movers, n_movers
+            )
         ):
-            disconnected_at = t
+            if leader_semi_connected_tree(table, pos, visited, queue, parent):
+                tree_children(parent, child_start, child_items)
+            else:
+                disconnected_at = t
         is_frame = s % record_every == 0 or s == total_steps
         if is_frame:
             record_args = (written, t, pos, vel, target, window_accel2)

@@ -39,15 +39,43 @@ def _senses(table, pos, j, i):
 
 
 @njit(cache=True)
-def certificate_holds(table, pos, parent):
-    """Whether the spanning tree ``parent`` (agent -> the agent it senses, from
-    :func:`leader_semi_connected_tree`; -1 for none) still proves leader semi-connectivity:
-    every follower still senses its parent. O(n), with no grid; when it holds the graph is
-    leader semi-connected, and when it does not, a search must decide."""
-    for i in range(1, pos.shape[0]):
+def tree_children(parent, child_start, child_items):
+    """The children of every agent in the tree ``parent``, as ``child_items[child_start[j]:
+    child_start[j + 1]]`` (int64 arrays of n + 1 and n entries), filled in here."""
+    n = len(parent)
+    child_start[:] = 0
+    for i in range(1, n):
+        if parent[i] >= 0:
+            child_start[parent[i] + 1] += 1
+    for j in range(n):
+        child_start[j + 1] += child_start[j]
+    fill = child_start[:-1].copy()
+    for i in range(1, n):
         j = parent[i]
-        if j < 0 or not _senses(table, pos, j, i):
+        if j >= 0:
+            child_items[fill[j]] = i
+            fill[j] += 1
+
+
+@njit(cache=True)
+def certificate_holds_moving(table, pos, parent, child_start, child_items, movers, n_movers):
+    """Whether the spanning tree ``parent`` (agent -> the agent it senses, from
+    :func:`leader_semi_connected_tree`) still proves leader semi-connectivity: every follower
+    still senses its parent. When it does not, a new search must decide. Only the edges with
+    a moving end are checked: ``movers[:n_movers]`` are the agents that may have moved since
+    the search that built ``parent`` (and its :func:`tree_children`); every other agent has
+    not moved since t = 0, so an edge between two of them still holds. False when ``parent``
+    is not a whole tree (``child_start[-1]`` counts its edges). O(movers and their
+    children)."""
+    if child_start[-1] != pos.shape[0] - 1:
+        return False
+    for k in range(n_movers):
+        m = movers[k]
+        if m > 0 and not _senses(table, pos, parent[m], m):
             return False
+        for c in range(child_start[m], child_start[m + 1]):
+            if not _senses(table, pos, m, child_items[c]):
+                return False
     return True
 
 
@@ -55,7 +83,7 @@ def certificate_holds(table, pos, parent):
 def leader_semi_connected_tree(table, pos, visited, queue, parent):
     """:func:`leader_semi_connected_grid`, also writing the search tree to ``parent``
     (int64 per agent: the agent each reached follower was reached from; -1 otherwise), a
-    certificate for :func:`certificate_holds`."""
+    certificate for :func:`certificate_holds_moving`."""
     parent[:] = -1
     reach_max = 0.0
     for i in range(1, pos.shape[0]):

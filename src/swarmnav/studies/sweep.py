@@ -172,7 +172,8 @@ class Sweep:
         if not isinstance(factor, numbers.Real) or isinstance(factor, bool) or not factor > 0:
             rule = f"must be a number > 0 (got {factor!r})"
             raise ScenarioError(self.spec.source, SPEED_FACTOR, rule)
-        bound = float(gain_columns(follower_columns(data, self.base_source))["V"].min())
+        gains = data.get("method", {}).get("gains", "paper")
+        bound = float(gain_columns(follower_columns(data, self.base_source), gains)["V"].min())
         data["leader"]["speed"] = float(factor) * bound
         if factor > 1.0:
             data["leader"]["allow_unsafe"] = True
