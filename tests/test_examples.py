@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from swarmnav.scenario.scenario import load_scenario
+
 EXAMPLES = sorted((Path(__file__).parents[1] / "examples").glob("*.py"))
 
 
@@ -28,3 +30,18 @@ def test_example_runs(script, tmp_path):
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip()
+
+
+SCENARIOS = sorted((Path(__file__).parents[1] / "examples").glob("*.toml"))
+
+
+def test_there_are_example_scenarios():
+    names = {p.name for p in SCENARIOS}
+    assert {"theorem4_counterexample.toml", "unreachable_followers.toml"} <= names
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
+def test_example_scenario_loads(path):
+    sc = load_scenario(path)
+    assert sc.n >= 1
+    assert sc.unsafe == bool(sc.unsafe_reasons)

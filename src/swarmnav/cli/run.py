@@ -13,9 +13,13 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..method.guarantees import LIMIT
-from ..method.parameters import GAINS, parameter_table, table_leader_speed_bound
+from ..method.parameters import (
+    GAINS,
+    parameter_table,
+    table_leader_speed_bound,
+    table_max_stable_dt,
+)
 from ..method.placement import assumption1_problems
-from ..method.theorems import table_max_stable_dt
 from ..scenario.scenario import Scenario, builtin_names, load_scenario, summarize
 from ..util.errors import ParameterError
 from .app import EXIT_BROKEN, EXIT_OK, BadInput, ProgressBar, ScenarioArgument, app, fail

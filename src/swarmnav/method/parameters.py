@@ -29,7 +29,7 @@ from functools import cached_property
 import numpy as np
 
 from ..util.errors import ParameterError
-from .theorems import corrected_speed_cap
+from .theorems import corrected_speed_cap, inner_accel_sup, max_stable_dt
 
 SQRT5_2_SQRT3 = math.sqrt(5.0) * (2.0 + math.sqrt(3.0))
 SQRT_9_2_SQRT6 = math.sqrt(9.0 + 2.0 * math.sqrt(6.0))
@@ -184,6 +184,20 @@ def leader_speed_bound(followers: Sequence[Follower]) -> float:
 def table_leader_speed_bound(table: np.ndarray) -> float:
     """``U_leader = min_i V_i`` (eq. 2), in m/s, of followers given as a parameter table."""
     return float(table[1:, V].min())
+
+
+def table_accel_sup(table: np.ndarray) -> np.ndarray:
+    """Theorem 4's supremum of ``|du/dt| / A`` inside ``rho''`` for every follower of a
+    parameter table, shape ``(n,)``, with the gains the table holds
+    (:func:`swarmnav.method.theorems.inner_accel_sup`)."""
+    rows = table[1:]
+    return inner_accel_sup(rows[:, V], rows[:, A], rows[:, INNER], rows[:, MIN])
+
+
+def table_max_stable_dt(table: np.ndarray) -> float:
+    """``1 / max_i max(a_i, a'_i)`` (s) of a parameter table's gains
+    (:func:`swarmnav.method.theorems.max_stable_dt`)."""
+    return max_stable_dt(table[1:, A_OUT], table[1:, A_IN])
 
 
 # Column layout of the parameter table used by the array kernels (row 0 is the leader).

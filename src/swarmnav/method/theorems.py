@@ -62,22 +62,6 @@ def corrected_speed_cap(accel: np.ndarray, inner: np.ndarray, low: np.ndarray) -
     return np.sqrt(accel * depth / turn_factor(depth / low))
 
 
-def table_accel_sup(table: np.ndarray) -> np.ndarray:
-    """:func:`inner_accel_sup` of every follower of a parameter table (shape ``(n,)``), with
-    the gains the table holds."""
-    from .parameters import INNER, MIN, A, V  # parameters imports this module
-
-    rows = table[1:]
-    return inner_accel_sup(rows[:, V], rows[:, A], rows[:, INNER], rows[:, MIN])
-
-
-def table_max_stable_dt(table: np.ndarray) -> float:
-    """:func:`max_stable_dt` of a parameter table's gains (s)."""
-    from .parameters import A_IN, A_OUT
-
-    return max_stable_dt(table[1:, A_OUT], table[1:, A_IN])
-
-
 def max_stable_dt(a: np.ndarray, a_inner: np.ndarray) -> float:
     """``1 / max_i max(a_i, a'_i)`` (s): the explicit Euler step below which every run tried
     kept the guarantees (the radial law is ``du_r/dt = -a u_r``, stable for ``a dt < 2`` and

@@ -19,14 +19,18 @@ import numpy as np
 
 from ..method.guarantees import LIMIT
 from ..method.leader import LeaderPath, from_segments, from_waypoints
-from ..method.parameters import Follower, parameter_table, table_leader_speed_bound
+from ..method.parameters import (
+    Follower,
+    parameter_table,
+    table_accel_sup,
+    table_leader_speed_bound,
+)
 from ..method.placement import (
     assumption1_problems,
     band_unreachable,
     describe_unreachable,
     generate_placement,
 )
-from ..method.theorems import table_accel_sup
 from ..util.compare import dataclass_equal
 from ..util.errors import ParameterError, PlacementError, ScenarioError
 from ..util.strict import validated
