@@ -174,3 +174,32 @@ def test_break_is_the_first_step_an_all_pairs_search_sees(seed):
     sparse = sn.simulate(sc.with_changes(record_every=97))  # the same run, fewer frames
     assert sparse.violations["connectivity"].time == pytest.approx(cut[0], abs=1e-12)
     assert round(cut[0] / sc.dt) % 97 != 0
+
+
+@pytest.mark.parametrize("gains", ["paper", "corrected"])
+def test_worst_leader_path_approaches_the_supremum(gains):
+    """The leader drives straight at the counterexample's follower until it is backed into
+    r = rho''' (exponentially, at rate a'), then turns to cos(phi) = 1/(x^2 - 1) off e_r: the
+    run's |du/dt|/A comes within 2 % of the closed form, 4.763 with the paper's gains and 1
+    with the corrected ones, which it never exceeds."""
+    follower = sn.Follower(10.0, 6.0, 4.1, 0.1, 1.0, 2.1, 0.0, 0.0)
+    x = 40.0
+    phi = math.acos(1.0 / (x * x - 1.0))
+    turn = [math.cos(phi), math.sin(phi), 0.0]
+    probe = sn.Scenario(
+        followers=(follower,),
+        positions=np.array([[0.0, 0.0, 0.0], [-5.0, 0.0, 0.0]]),
+        leader=sn.from_segments([0.0, 0.0, 0.0], 1.0, [(1.0, [-1.0, 0.0, 0.0])]),
+        dt=0.001,
+        duration=1.0,
+        gains=gains,
+        allow_unsafe=True,
+    )
+    speed = probe.leader_speed_bound
+    leader = sn.from_segments([0.0, 0.0, 0.0], speed, [(120.0, [-1, 0, 0]), (122.0, turn)])
+    sc = probe.with_changes(leader=leader, duration=122.0)
+    result = sn.simulate(sc)
+    assert result.min_distance[1] == pytest.approx(follower.min_radius, rel=1e-3)
+    sup = float(sc.theorem4_sup[0])
+    assert 0.98 * sup < result.max_accel_ratio[1] <= sup
+    assert (result.violations["acceleration"] is None) == (gains == "corrected")
