@@ -203,3 +203,33 @@ def test_worst_leader_path_approaches_the_supremum(gains):
     sup = float(sc.theorem4_sup[0])
     assert 0.98 * sup < result.max_accel_ratio[1] <= sup
     assert (result.violations["acceleration"] is None) == (gains == "corrected")
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_corrected_gains_on_random_swarms_with_small_min_radius(seed):
+    """Random swarms whose min_radius is 2-10 % of inner_radius (x = 9 to 49): the paper's
+    gains break Theorem 4 for some of them, the corrected gains keep every guarantee through
+    reversals, a climb and a dive."""
+    followers = tuple(sn.random_followers(8, seed=seed, min_radius=(0.02, 0.1)))
+    positions = sn.generate_placement(followers, seed=seed)
+    directions = [[1, 0, 0], [-1, 0.5, 0], [0, 0, 1], [1, -0.5, 0], [0, 0, -1]]
+    base = sn.Scenario(
+        followers=followers,
+        positions=positions,
+        leader=sn.from_segments(positions[0], 1.0, [(1.0, [1, 0, 0])]),
+        dt=0.002,
+        duration=100.0,
+        seed=seed,
+        gains="corrected",
+    )
+    bound = base.leader_speed_bound
+    leader = sn.from_segments(
+        positions[0], bound, [(20.0 * (k + 1), d) for k, d in enumerate(directions)]
+    )
+    sc = base.with_changes(leader=leader)
+    assert not sc.unsafe
+    paper = sc.with_changes(gains="paper")
+    assert np.any(paper.theorem4_sup > 1)
+    result = sn.simulate(sc)
+    assert result.held, result.violations
+    assert np.nanmax(result.max_accel_ratio[1:]) < 1

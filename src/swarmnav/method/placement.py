@@ -42,7 +42,7 @@ def assumption1_problems(
     """
     from scipy.spatial import cKDTree  # loaded only when a placement is checked
 
-    positions = np.asarray(positions, dtype=float)
+    positions = _relative(positions)
     table = parameter_table(followers) if table is None else table
     inner, outer = table[:, INNER], table[:, OUTER]
     tree = cKDTree(positions)
@@ -93,7 +93,7 @@ def band_unreachable(
     from scipy.sparse.csgraph import breadth_first_order
     from scipy.spatial import cKDTree
 
-    positions = np.asarray(positions, dtype=float)
+    positions = _relative(positions)
     table = parameter_table(followers) if table is None else table
     first, second, d = _close_pairs(cKDTree(positions), float(table[1:, OUTER].max()))
     sources, sinks = [], []
@@ -118,6 +118,13 @@ def describe_unreachable(unreachable: Sequence[int], limit: int = 20) -> str:
         f"{who} {listed}{more}: cannot be reached from the leader through 'is in the band of' "
         "links, so may never select a target (the connectivity theorem does not apply)"
     )
+
+
+def _relative(positions: np.ndarray) -> np.ndarray:
+    """Positions relative to the leader (row 0), so that a translated placement is judged
+    as the original is (absolute coordinates far from the origin round distances)."""
+    positions = np.asarray(positions, dtype=float)
+    return positions - positions[0]
 
 
 def _close_pairs(tree: Any, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
