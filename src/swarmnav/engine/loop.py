@@ -4,7 +4,11 @@ Per step ``s`` (time ``s * dt``):
 
 1. resting followers pick targets from the crossings of the last step (:func:`select_step`);
 2. every follower with a target evaluates the law and its monitors (:func:`follower_step`);
-3. if the target tree is not whole, the sensing graph is checked every ``graph_every`` steps;
+3. if the target tree is not whole (a follower without a target, or a link beyond its
+   sensing radius), leader semi-connectivity is judged at this step: by the last search's
+   spanning tree if every follower still senses its parent in it (only edges with a moving
+   end can have changed), else by a new search
+   (:mod:`swarmnav.method.connectivity`), so a break is timed to the step;
 4. a frame is recorded every ``record_every`` steps and at the last step;
 5. unless ``s`` is the last step, every agent moves by explicit Euler.
 
@@ -27,7 +31,11 @@ import types
 import numpy as np
 from numba import njit, prange
 
-from ..method.connectivity import leader_semi_connected_grid
+from ..method.connectivity import (
+    certificate_holds_moving,
+    leader_semi_connected_tree,
+    tree_children,
+)
 from ..method.guarantees import ACCEL, DISTANCE, LIMIT, SPEED, VIOLATION_TOLERANCE
 from ..method.law_compiled import law
 from ..method.leader import leader_velocity
@@ -53,6 +61,27 @@ def _resting_followers(target):
             members[k] = i
             k += 1
     return members
+
+
+@njit(cache=True)
+def _append(items, count, new, n_new):
+    """Append ``new[:n_new]`` to ``items[:count]``; returns the new count."""
+    for c in range(n_new):
+        items[count + c] = new[c]
+    return count + n_new
+
+
+@njit(cache=True)
+def _movers(target, members):
+    """Write the agents that move (the leader and the followers with a target) to the
+    start of ``members``; returns how many."""
+    members[0] = 0
+    count = 1
+    for i in range(1, len(target)):
+        if target[i] != NO_TARGET:
+            members[count] = i
+            count += 1
+    return count
 
 
 @njit(cache=True)
@@ -344,13 +373,13 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
 
     ``state`` is ``(pos, prev_pos, vel, target, t_select, u_prime, traveled, gap)``, updated
     in place; ``leader`` is ``(until, velocity)``; ``settings`` is ``(bound, dt, seed,
-    step_begin, step_end, total_steps, record_every, graph_every)``. Positions
+    step_begin, step_end, total_steps, record_every)``. Positions
     are double-buffered (each step writes the next ones beside the current); velocities are
     updated in place.
     """
     state_pos, state_prev_pos, state_vel, target, t_select, u_prime, traveled, gap = state
     until, leader_vel = leader
-    bound, dt, seed, step_begin, step_end, total_steps, record_every, graph_every = settings
+    bound, dt, seed, step_begin, step_end, total_steps, record_every = settings
     max_r_ratio, min_r, max_speed2, max_accel2, window_accel2 = monitors
     n_agents = state_pos.shape[0]
     cell = 0.0
@@ -364,6 +393,11 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     spare_pos = np.empty((n_agents, 3))
     visited = np.zeros(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
+    parent = np.full(n_agents, -1, dtype=np.int64)
+    child_start = np.zeros(n_agents + 1, dtype=np.int64)
+    child_items = np.zeros(n_agents, dtype=np.int64)
+    movers = np.zeros(n_agents, dtype=np.int64)
+    n_movers = _movers(target, movers)
     crossers = np.zeros(n_agents, dtype=np.int64)
     resting = _resting_followers(target)
     n_resting = len(resting)
@@ -373,10 +407,13 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     for s in range(step_begin, step_end):
         t = s * dt
         if s >= 1 and n_resting > 0:
-            n_resting -= select_step(
+            selected = select_step(
                 table, prev_pos, pos, target, t_select, traveled, gap, grid_arrays,
                 inv_cell, floor_gap, seed, s, dt, scratch, crossers,
             )  # fmt: skip
+            n_resting -= selected
+            if selected > 0:
+                n_movers = _append(movers, n_movers, scratch[3], selected)
         new_pos = spare_pos
         lx, ly, lz = leader_velocity(until, leader_vel, t)
         vel[0, 0], vel[0, 1], vel[0, 2] = lx, ly, lz
@@ -387,14 +424,18 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
             table, pos, new_pos, vel, target, u_prime, dt, bound, t, s,
             max_r_ratio, min_r, max_speed2, max_accel2, window_accel2, first_time, first_value,
         )  # fmt: skip
-        is_frame = s % record_every == 0 or s == total_steps
         if (
             loose > 0
             and disconnected_at == math.inf
-            and (s % graph_every == 0 or is_frame)
-            and not leader_semi_connected_grid(table, pos, visited, queue)
+            and not certificate_holds_moving(
+                table, pos, parent, child_start, child_items, movers, n_movers
+            )
         ):
-            disconnected_at = t
+            if leader_semi_connected_tree(table, pos, visited, queue, parent):
+                tree_children(parent, child_start, child_items)
+            else:
+                disconnected_at = t
+        is_frame = s % record_every == 0 or s == total_steps
         if is_frame:
             record_args = (written, t, pos, vel, target, window_accel2)
             record(*frames, *record_args)
