@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import swarmnav as sn
-from swarmnav.frames import metrics
+from swarmnav.frames import fiedler, metrics
 
 # --- brute force: every pair, every rule spelled out -------------------------------------------
 
@@ -230,6 +230,21 @@ def test_dense_batch_and_kd_tree_agree(seed, monkeypatch):
     assert_matches_brute_force(per_frame, *swarm)
 
 
+def laplacian_spectrum(adjacency):
+    return np.sort(np.linalg.eigvalsh(np.diag(adjacency.sum(axis=1)) - adjacency))
+
+
+def assert_within_kato_temple(value, adjacency):
+    """A Ritz value over vectors orthogonal to the constant is at least lambda_2; LOBPCG stops
+    at a residual of at most ``TOLERANCE * value``, and then (Kato-Temple, the interval up to
+    lambda_3 holding only lambda_2) ``value - lambda_2 <= residual^2 / (lambda_3 - value)``."""
+    spectrum = laplacian_spectrum(adjacency)
+    second, third = spectrum[1], spectrum[2]
+    assert value >= second - 1e-12
+    assert value < third
+    assert value - second <= (fiedler.TOLERANCE * value) ** 2 / (third - value) + 1e-12
+
+
 @pytest.mark.parametrize(("dense", "direct"), [(5, 10_000), (5, 10)])
 def test_sparse_eigensolvers_match_dense(dense, direct, monkeypatch):
     """Shift-invert Lanczos (``direct``) and LOBPCG (beyond it) against the dense spectrum."""
@@ -241,16 +256,40 @@ def test_sparse_eigensolvers_match_dense(dense, direct, monkeypatch):
     monkeypatch.setattr(metrics, "DENSE_MAX_AGENTS", dense)
     monkeypatch.setattr(metrics, "DIRECT_MAX_AGENTS", direct)
     graph = metrics.sensing_graph(positions, rho)
-    assert metrics.algebraic_connectivity(graph) == pytest.approx(
-        brute_lambda2(adjacency), rel=1e-6
-    )
+    cold = metrics.algebraic_connectivity(graph)
+    if direct > 80:  # shift-invert: converged to 1e-10
+        assert cold == pytest.approx(brute_lambda2(adjacency), rel=1e-9)
+    else:
+        assert_within_kato_temple(cold, adjacency)
     block = metrics.fiedler_block(graph)  # from shift-invert or LOBPCG: lambda_2, lambda_3
     assert block is not None and block.shape == (80, 2)
     moved = metrics.sensing_graph(positions + rng.normal(scale=0.05, size=positions.shape), rho)
-    expected = brute_lambda2(moved.toarray())
-    assert expected > 0
+    assert brute_lambda2(moved.toarray()) > 0
     warm = metrics.algebraic_connectivity(moved, guess=block)  # LOBPCG from the previous frame
-    assert warm == pytest.approx(expected, rel=1e-6)
+    assert_within_kato_temple(warm, moved.toarray())
+    assert warm == pytest.approx(brute_lambda2(moved.toarray()), rel=1e-3)
+
+
+def test_lobpcg_from_the_principal_axes_of_a_large_swarm(monkeypatch):
+    """The cold start of large swarms: a 1,200-agent cloud stretched along x, connected."""
+    monkeypatch.setattr(metrics, "DIRECT_MAX_AGENTS", 1000)  # the tracker uses LOBPCG too
+    rng = np.random.default_rng(11)
+    positions = rng.uniform(0, 1, size=(1200, 3)) * [45.0, 18.0, 9.0]
+    rho = np.full(1200, 5.0)
+    graph = metrics.sensing_graph(positions, rho)
+    assert metrics.component_count(graph) == 1
+    dense = graph.toarray()
+    value, third, vectors, converged, _ = fiedler.fiedler_pair(
+        graph.indptr, graph.indices, fiedler.principal_start(positions)
+    )
+    assert converged
+    assert_within_kato_temple(value, dense)
+    assert value <= third
+    # the Fiedler vector of a cloud this elongated varies along x, its longest extent
+    assert abs(np.corrcoef(vectors[:, 0], positions[:, 0])[0, 1]) > 0.9
+    tracker = metrics.MetricsTracker(np.r_[np.inf, rho[1:]])
+    assert tracker.frame(positions)[0] == pytest.approx(value, rel=1e-12)
+    assert tracker.frame(positions)[1:] == (1, pytest.approx(metrics.min_pair_distance(positions)))
 
 
 def test_min_pair_distance_sees_every_pair():

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..frames.metrics import METRIC_NAMES, frame_metrics
+from ..frames.metrics import METRIC_NAMES, MetricsTracker, frame_metrics, scheduled
 from ..frames.store import FrameSink, MemoryFrames
 from ..method.guarantees import PER_FOLLOWER
 from ..method.parameters import RHO
@@ -124,6 +124,7 @@ def simulate(
     scratch = _scratch(len(table))
     sink = MemoryFrames() if frames_to is None else frames_to
     metrics: list[dict[str, np.ndarray]] = []
+    tracker = MetricsTracker(table[:, RHO])
     begin, chunk, recorded = 0, 1000, 0
     while begin <= total:
         end = min(total + 1, begin + chunk)
@@ -132,7 +133,7 @@ def simulate(
         )
         tick = time.perf_counter()
         _advance(scenario, table, state, frames, scratch, begin, end, threaded)
-        metrics.append(chunk_metrics(scenario, state, frames, recorded))
+        metrics.append(chunk_metrics(scenario, state, frames, recorded, tracker))
         recorded += len(frames[0])
         sink.append(frames)
         chunk = _next_chunk(chunk, end - begin, time.perf_counter() - tick)
@@ -146,18 +147,27 @@ def simulate(
 
 
 def chunk_metrics(
-    scenario: Scenario, state: EngineState, frames: tuple[np.ndarray, ...], first: int
+    scenario: Scenario,
+    state: EngineState,
+    frames: tuple[np.ndarray, ...],
+    first: int,
+    tracker: MetricsTracker | None = None,
 ) -> dict[str, np.ndarray]:
     """Swarm metrics of a chunk of frames (``first`` is the index of its first frame in the
-    run), NaN except every ``scenario.metrics_period``-th frame. Targets are those held at
-    the end of the chunk, which at each frame's time are the ones held then."""
+    run): NaN except every ``scenario.metrics_period``-th frame, and ``algebraic_connectivity``
+    only every ``scenario.connectivity_period``-th. Targets are those held at the end of the
+    chunk, which at each frame's time are the ones held then. ``tracker`` carries the previous
+    graph and Fiedler vectors from chunk to chunk."""
     times, positions = frames[0], frames[1]
     out = {name: np.full(len(times), np.nan) for name in METRIC_NAMES}
-    period = scenario.metrics_period
-    chosen = [k for k in range(len(times)) if period and (first + k) % period == 0]
-    if chosen:
+    chosen, spectrum = scheduled(
+        first, len(times), scenario.metrics_period, scenario.connectivity_period
+    )
+    if len(chosen):
         rho = scenario.table[:, RHO].copy()
-        values = frame_metrics(times[chosen], positions[chosen], rho, state.target, state.t_select)
+        values = frame_metrics(
+            times[chosen], positions[chosen], rho, state.target, state.t_select, spectrum, tracker
+        )
         for name in METRIC_NAMES:
             out[name][chosen] = values[name]
     return out

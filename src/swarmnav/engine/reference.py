@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..frames.metrics import METRIC_NAMES, frame_metrics
+from ..frames.metrics import METRIC_NAMES, frame_metrics, scheduled
 from ..method.law import law_terms
 from ..method.selection import choose_target
 from ..results.result import SimulationResult, Violation
@@ -302,16 +302,15 @@ def _metrics(
     target: np.ndarray,
     t_select: np.ndarray,
 ) -> dict[str, np.ndarray]:
-    """Swarm metrics at every ``scenario.metrics_period``-th frame, NaN elsewhere."""
+    """Swarm metrics at every ``scenario.metrics_period``-th frame (``lambda_2`` every
+    ``scenario.connectivity_period``-th), NaN elsewhere."""
     count = len(recorded["times"])
     out = {name: np.full(count, np.nan) for name in METRIC_NAMES}
-    period = scenario.metrics_period
-    chosen = np.arange(0, count, period) if period else np.arange(0)
+    chosen, spectrum = scheduled(0, count, scenario.metrics_period, scenario.connectivity_period)
     if len(chosen):
         rho = np.nan_to_num(swarm.rho, nan=0.0)
-        values = frame_metrics(
-            recorded["times"][chosen], recorded["positions"][chosen], rho, target, t_select
-        )
+        times, positions = recorded["times"][chosen], recorded["positions"][chosen]
+        values = frame_metrics(times, positions, rho, target, t_select, spectrum)
         for name in METRIC_NAMES:
             out[name][chosen] = values[name]
     return out

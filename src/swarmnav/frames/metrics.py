@@ -6,8 +6,10 @@ The **mutual sensing graph** is undirected and unweighted: followers ``i`` and `
 when each senses the other, ``|x_i - x_j| <= rho_i`` and ``|x_i - x_j| <= rho_j`` (``rho`` the
 ``sensing_radius``, m). The leader has no sensing radius in the model, so a leader-follower link
 needs only the follower's radius: ``|x_0 - x_j| <= rho_j`` (the leader's entry of
-``sensing_radius`` is ignored, as if it were infinite). Edges are found with a KD-tree
-(:class:`scipy.spatial.cKDTree`) searched up to the largest radius, never over all pairs.
+``sensing_radius`` is ignored, as if it were infinite). Edges, components and the closest
+pair come from one compiled pass over a hash grid (:mod:`swarmnav.frames.sensing_graph`), never
+over all pairs; ``lambda_2`` of large graphs from a compiled, warm-started LOBPCG
+(:mod:`swarmnav.frames.fiedler`).
 
 Metrics (one value per frame):
 
@@ -26,15 +28,17 @@ name                           meaning
 
 from __future__ import annotations
 
-import warnings
 from typing import Any
 
 import numpy as np
 from scipy import sparse
 from scipy.linalg import eigh
 from scipy.sparse.csgraph import connected_components, laplacian
-from scipy.sparse.linalg import eigsh, lobpcg
+from scipy.sparse.linalg import eigsh
 from scipy.spatial import cKDTree
+
+from .fiedler import fiedler_pair, principal_start
+from .sensing_graph import mutual_graph
 
 METRIC_NAMES = ("algebraic_connectivity", "components", "tree_depth", "min_pair_distance")
 """The keys of :func:`frame_metrics`, in report order."""
@@ -56,36 +60,28 @@ warm start exists, the solver iterates (LOBPCG: cost about linear in the number 
 
 
 def sensing_pairs(positions: np.ndarray, sensing_radius: np.ndarray) -> np.ndarray:
-    """Links ``(i, j)``, ``i < j``, of the mutual sensing graph, shape (m, 2), int.
+    """Links ``(i, j)``, ``i < j``, of the mutual sensing graph, shape (m, 2), int, sorted.
 
     ``positions`` (m, shape (n+1, 3)), ``sensing_radius`` (``rho``, m, shape (n+1,); row 0,
     the leader's, is ignored: see the module docstring).
     """
-    positions = np.asarray(positions, dtype=float)
-    rho = np.array(sensing_radius, dtype=float)
-    rho[0] = np.inf
     if len(positions) < 2:
         return np.empty((0, 2), dtype=np.intp)
-    reach = float(np.max(rho[1:]))
-    pairs = cKDTree(positions).query_pairs(reach, output_type="ndarray")
-    if not len(pairs):
-        return np.empty((0, 2), dtype=np.intp)
-    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]  # a stable order, frame to frame
-    gap = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
-    keep = gap <= np.minimum(rho[pairs[:, 0]], rho[pairs[:, 1]])
-    return pairs[keep].astype(np.intp)
+    indptr, indices, _, _ = mutual_graph(positions, sensing_radius)
+    rows = np.repeat(np.arange(len(indptr) - 1), np.diff(indptr))
+    upper = indices > rows
+    return np.column_stack([rows[upper], indices[upper]]).astype(np.intp)
 
 
 def sensing_graph(positions: np.ndarray, sensing_radius: np.ndarray) -> sparse.csr_array:
     """Symmetric 0/1 adjacency (shape (n+1, n+1), sparse) of the mutual sensing graph."""
-    return _graph_from_pairs(sensing_pairs(positions, sensing_radius), len(positions))
+    indptr, indices, _, _ = mutual_graph(positions, sensing_radius)
+    return _adjacency(indptr, indices)
 
 
-def _graph_from_pairs(pairs: np.ndarray, count: int) -> sparse.csr_array:
-    rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
-    cols = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    ones = np.ones(len(rows))
-    return sparse.csr_array((ones, (rows, cols)), shape=(count, count))
+def _adjacency(indptr: np.ndarray, indices: np.ndarray) -> sparse.csr_array:
+    count = len(indptr) - 1
+    return sparse.csr_array((np.ones(len(indices)), indices, indptr), shape=(count, count))
 
 
 def component_count(graph: sparse.sparray | np.ndarray) -> int:
@@ -97,13 +93,13 @@ def component_count(graph: sparse.sparray | np.ndarray) -> int:
 def algebraic_connectivity(
     graph: sparse.sparray | np.ndarray, guess: np.ndarray | None = None
 ) -> float:
-    """``lambda_2`` of the Laplacian ``L = D - A`` of ``graph`` (adjacency, (N, N)).
+    """``lambda_2`` of the Laplacian ``L = D - A`` of ``graph`` (0/1 adjacency, (N, N)).
 
     0 when the graph is disconnected (or has fewer than two vertices). A dense eigensolver up
-    to :data:`DENSE_MAX_AGENTS` vertices. Beyond: LOBPCG on the complement of the constant
-    vector with a Jacobi preconditioner when ``guess`` (shape (N, 2), e.g. :func:`fiedler_block`
-    of the previous frame) warm-starts it or above :data:`DIRECT_MAX_AGENTS` vertices, else
-    (or if LOBPCG does not converge) shift-invert Lanczos.
+    to :data:`DENSE_MAX_AGENTS` vertices. Beyond: the compiled LOBPCG of
+    :mod:`swarmnav.frames.fiedler` when ``guess`` (shape (N, 2), e.g. :func:`fiedler_block` of
+    the previous frame) warm-starts it or above :data:`DIRECT_MAX_AGENTS` vertices, else (or
+    if LOBPCG does not converge) shift-invert Lanczos.
     """
     return _connectivity(graph, guess)[0]
 
@@ -120,60 +116,84 @@ def _connectivity(
     graph: sparse.sparray | np.ndarray, guess: np.ndarray | None
 ) -> tuple[float, np.ndarray | None]:
     graph = sparse.csr_array(graph, dtype=float)
-    count = graph.shape[0]
-    if count < 2 or component_count(graph) > 1:
+    graph.sort_indices()
+    components = component_count(graph) if graph.shape[0] else 0
+    return _spectrum(graph.indptr, graph.indices, components, None, guess)
+
+
+def _spectrum(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    components: int,
+    positions: np.ndarray | None,
+    guess: np.ndarray | None,
+) -> tuple[float, np.ndarray | None]:
+    """``lambda_2`` of the graph given by compressed rows (``components`` of it), and the
+    Fiedler block for the next warm start. A cold LOBPCG starts from the principal axes of
+    ``positions`` ((N, 3), m) when given, else from random vectors."""
+    count = len(indptr) - 1
+    if count < 2 or components > 1:
         return 0.0, None
-    lap = sparse.csr_array(laplacian(graph))
     if count <= DENSE_MAX_AGENTS:
-        (value,) = eigh(lap.toarray(), eigvals_only=True, subset_by_index=[1, 1])
+        lap = laplacian(_adjacency(indptr, indices)).toarray()
+        (value,) = eigh(lap, eigvals_only=True, subset_by_index=[1, 1])
         return float(max(value, 0.0)), None
     warm = guess is not None and guess.shape == (count, 2)
-    value, block = None, None
     if warm or count > DIRECT_MAX_AGENTS:
-        value, block = _lobpcg_second(lap, guess if warm else None)
-    if value is None:
-        value, block = _shift_invert_second(lap)
+        if warm:
+            start = guess
+        elif positions is not None:
+            start = principal_start(positions)
+        else:
+            start = np.random.default_rng(0).normal(size=(count, 2))
+        value, _, block, converged, _ = fiedler_pair(indptr, indices, start)
+        if converged:
+            return max(value, 0.0), block
+    value, block = _shift_invert_second(sparse.csr_array(laplacian(_adjacency(indptr, indices))))
     return max(value, 0.0), block
 
 
 def _shift_invert_second(lap: sparse.csr_array) -> tuple[float, np.ndarray]:
     """``lambda_2`` of a connected Laplacian by shift-invert Lanczos, with the eigenvectors of
-    ``lambda_2`` and ``lambda_3`` (a warm start for :func:`_lobpcg_second`)."""
+    ``lambda_2`` and ``lambda_3`` (a warm start for the compiled LOBPCG)."""
     shift = -1e-3  # L - shift*I is positive definite: eigenvalues nearest it are 0, lambda_2, ...
     values, vectors = eigsh(sparse.csc_matrix(lap), k=3, sigma=shift, which="LM", tol=1e-10)
     order = np.argsort(values)
-    return float(values[order[1]]), vectors[:, order[1:3]]
+    return float(values[order[1]]), np.ascontiguousarray(vectors[:, order[1:3]])
 
 
-_LOBPCG_TOL = 1e-7  # residual norm relative to the largest degree
+class MetricsTracker:
+    """The mutual-graph metrics of one swarm frame after frame, keeping what the next frame
+    reuses: the previous graph (unchanged: the same ``lambda_2``) and its Fiedler vectors
+    (a warm start when it changed).
 
+    ``sensing_radius`` (``rho``, m, (n+1,) with the leader's row ignored).
+    """
 
-def _lobpcg_second(lap: sparse.csr_array, guess: np.ndarray | None) -> tuple[float | None, Any]:
-    """``lambda_2`` of a connected Laplacian by LOBPCG, or None when it did not converge."""
-    count = lap.shape[0]
-    degree = lap.diagonal()
-    start = guess if guess is not None and guess.shape == (count, 2) else None
-    if start is None:
-        start = np.random.default_rng(0).normal(size=(count, 2))
-    constant = np.ones((count, 1))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # non-convergence is checked below
-        values, vectors = lobpcg(
-            lap,
-            start,
-            M=sparse.diags_array(1.0 / degree),
-            Y=constant,
-            largest=False,
-            tol=_LOBPCG_TOL,
-            maxiter=500,
-        )
-    order = np.argsort(values)
-    values, vectors = values[order], vectors[:, order]
-    residual = np.linalg.norm(lap @ vectors[:, 0] - values[0] * vectors[:, 0])
-    residual /= np.linalg.norm(vectors[:, 0])
-    if not np.isfinite(values[0]) or residual > 1e3 * _LOBPCG_TOL * degree.max():
-        return None, None
-    return float(values[0]), vectors
+    def __init__(self, sensing_radius: np.ndarray) -> None:
+        self.rho = np.array(sensing_radius, dtype=float)
+        self.rho[0] = np.inf
+        self._graph: tuple[np.ndarray, np.ndarray] | None = None
+        self._lam: float | None = None
+        self._block: np.ndarray | None = None
+
+    def frame(self, positions: np.ndarray, spectrum: bool = True) -> tuple[float, int, float]:
+        """``(lambda_2, components, min_pair_distance)`` at ``positions`` (m, (n+1, 3));
+        ``lambda_2`` is NaN unless ``spectrum``."""
+        indptr, indices, components, closest = mutual_graph(positions, self.rho)
+        if not np.isfinite(closest):
+            closest = min_pair_distance(positions)
+        previous = self._graph
+        if previous is None or not (
+            np.array_equal(previous[0], indptr) and np.array_equal(previous[1], indices)
+        ):
+            self._graph, self._lam = (indptr, indices), None
+        if not spectrum:
+            return float("nan"), components, closest
+        if self._lam is None:
+            self._lam, block = _spectrum(indptr, indices, components, positions, self._block)
+            self._block = block if block is not None else self._block
+        return self._lam, components, closest
 
 
 def tree_depth(targets: np.ndarray) -> int:
@@ -225,13 +245,26 @@ def swarm_metrics(
     ``positions`` (m, (n+1, 3)), ``sensing_radius`` (``rho``, m, (n+1,), leader row ignored),
     ``targets`` ((n+1,), 0 the leader, -1 none) as held at that frame.
     """
-    graph = sensing_graph(positions, sensing_radius)
+    lam, components, closest = MetricsTracker(sensing_radius).frame(positions)
     return {
-        "algebraic_connectivity": algebraic_connectivity(graph),
-        "components": float(component_count(graph)),
+        "algebraic_connectivity": lam,
+        "components": float(components),
         "tree_depth": float(tree_depth(targets)),
-        "min_pair_distance": min_pair_distance(positions),
+        "min_pair_distance": closest,
     }
+
+
+def scheduled(
+    first: int, count: int, every: int, spectrum_every: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Which of the ``count`` frames from run frame ``first`` on get the metrics: their indices
+    (from 0 at ``first``) where the run frame is a multiple of ``every`` (0: none), and whether
+    ``lambda_2`` is evaluated there too (the run frame a multiple of ``spectrum_every``)."""
+    frames = np.arange(first, first + count)
+    chosen = frames % every == 0 if every else np.zeros(count, bool)
+    if not spectrum_every:
+        return np.flatnonzero(chosen), np.zeros(int(chosen.sum()), bool)
+    return np.flatnonzero(chosen), frames[chosen] % spectrum_every == 0
 
 
 def targets_at(time: float, targets: np.ndarray, t_select: np.ndarray) -> np.ndarray:
@@ -249,15 +282,20 @@ def frame_metrics(
     sensing_radius: np.ndarray,
     targets: np.ndarray,
     t_select: np.ndarray,
+    spectrum: np.ndarray | None = None,
+    tracker: MetricsTracker | None = None,
 ) -> dict[str, np.ndarray]:
-    """Every metric of :data:`METRIC_NAMES` at every recorded frame, each of shape (F,).
+    """Every metric of :data:`METRIC_NAMES` at every given frame, each of shape (F,).
 
     ``times`` (s, (F,)), ``positions`` (m, (F, n+1, 3)), ``sensing_radius`` (``rho``, m,
     (n+1,) with the leader's row ignored, or (n,) for the followers only), ``targets`` and
     ``t_select`` (s) the final ones of the run ((n+1,)): at frame time ``t`` a follower holds
     its target when ``t_select <= t``. ``components`` and ``tree_depth`` are whole numbers
-    stored as floats. Small swarms (up to :data:`BATCH_MAX_AGENTS` agents) are done for all
-    frames at once with dense arrays; larger ones frame by frame with a KD-tree.
+    stored as floats. ``spectrum`` (bool, (F,); default all) says at which frames
+    ``algebraic_connectivity`` is evaluated (NaN at the others). Small swarms (up to
+    :data:`BATCH_MAX_AGENTS` agents) are done for all frames at once with dense arrays; larger
+    ones frame by frame by ``tracker`` (pass the same one for the frames of one run, in order,
+    to reuse each frame's graph and Fiedler vectors in the next).
     """
     positions = np.asarray(positions, dtype=float)
     times = np.asarray(times, dtype=float)
@@ -265,6 +303,7 @@ def frame_metrics(
     if len(rho) == positions.shape[1] - 1:
         rho = np.concatenate([[np.inf], rho])
     rho[0] = np.inf  # the leader links to every follower that senses it
+    spectrum = np.ones(len(times), bool) if spectrum is None else np.asarray(spectrum, bool)
     out = {name: np.empty(len(times)) for name in METRIC_NAMES}
     out["tree_depth"][:] = _depth_over_time(times, targets, t_select)
     if positions.shape[1] <= BATCH_MAX_AGENTS:
@@ -275,19 +314,14 @@ def frame_metrics(
             out["algebraic_connectivity"][chunk] = lam
             out["components"][chunk] = comp
             out["min_pair_distance"][chunk] = gap
+        out["algebraic_connectivity"][~spectrum] = np.nan
         return out
-    key, lam, components, block = b"", 0.0, 0, None
+    tracker = MetricsTracker(rho) if tracker is None else tracker
     for frame in range(len(times)):
-        pairs = sensing_pairs(positions[frame], rho)
-        if pairs.tobytes() != key:  # the graph changed: recompute its spectrum and components
-            key = pairs.tobytes()
-            graph = _graph_from_pairs(pairs, positions.shape[1])
-            lam, found = _connectivity(graph, block)
-            block = found if found is not None else block
-            components = component_count(graph)
+        lam, components, closest = tracker.frame(positions[frame], bool(spectrum[frame]))
         out["algebraic_connectivity"][frame] = lam
         out["components"][frame] = components
-        out["min_pair_distance"][frame] = min_pair_distance(positions[frame])
+        out["min_pair_distance"][frame] = closest
     return out
 
 

@@ -38,6 +38,8 @@ from .swarm_table import read_swarm
 
 SMALL_SWARM = 48
 """Swarms up to this many followers get their metrics at every recorded frame by default."""
+SPECTRUM_EVERY_METRICS_FROM = 10**12
+SPECTRUM_STRIDE = 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,6 +106,17 @@ class Scenario:
         if self.n <= SMALL_SWARM:
             return 1
         return max(1, math.ceil(4000 / self.record_every))
+
+    @property
+    def connectivity_period(self) -> int:
+        """Recorded frames between evaluations of ``lambda_2`` (0: never): a multiple of
+        :attr:`metrics_period`. ``metrics_every``, when given, sets both; by default
+        swarms of more than :data:`SPECTRUM_EVERY_METRICS_FROM` followers get ``lambda_2`` at
+        every :data:`SPECTRUM_STRIDE`-th evaluation of the other metrics."""
+        period = self.metrics_period
+        if self.metrics_every is not None or self.n <= SPECTRUM_EVERY_METRICS_FROM:
+            return period
+        return period * SPECTRUM_STRIDE
 
     @property
     def unsafe(self) -> bool:
