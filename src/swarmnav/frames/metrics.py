@@ -28,17 +28,15 @@ name                           meaning
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy import sparse
-from scipy.linalg import eigh
-from scipy.sparse.csgraph import connected_components, laplacian
-from scipy.sparse.linalg import eigsh
-from scipy.spatial import cKDTree
 
 from .fiedler import fiedler_pair, principal_start
 from .sensing_graph import mutual_graph
+
+if TYPE_CHECKING:  # SciPy is imported on first use: the paper's swarm never needs it
+    from scipy import sparse
 
 METRIC_NAMES = ("algebraic_connectivity", "components", "tree_depth", "min_pair_distance")
 """The keys of :func:`frame_metrics`, in report order."""
@@ -80,12 +78,17 @@ def sensing_graph(positions: np.ndarray, sensing_radius: np.ndarray) -> sparse.c
 
 
 def _adjacency(indptr: np.ndarray, indices: np.ndarray) -> sparse.csr_array:
+    from scipy import sparse
+
     count = len(indptr) - 1
     return sparse.csr_array((np.ones(len(indices)), indices, indptr), shape=(count, count))
 
 
 def component_count(graph: sparse.sparray | np.ndarray) -> int:
     """Number of connected components of the undirected ``graph`` (adjacency, (N, N))."""
+    from scipy import sparse
+    from scipy.sparse.csgraph import connected_components
+
     count, _ = connected_components(sparse.csr_array(graph), directed=False)
     return int(count)
 
@@ -115,6 +118,8 @@ def fiedler_block(
 def _connectivity(
     graph: sparse.sparray | np.ndarray, guess: np.ndarray | None
 ) -> tuple[float, np.ndarray | None]:
+    from scipy import sparse
+
     graph = sparse.csr_array(graph, dtype=float)
     graph.sort_indices()
     components = component_count(graph) if graph.shape[0] else 0
@@ -131,6 +136,9 @@ def _spectrum(
     """``lambda_2`` of the graph given by compressed rows (``components`` of it), and the
     Fiedler block for the next warm start. A cold LOBPCG starts from the principal axes of
     ``positions`` ((N, 3), m) when given, else from random vectors."""
+    from scipy.linalg import eigh
+    from scipy.sparse.csgraph import laplacian
+
     count = len(indptr) - 1
     if count < 2 or components > 1:
         return 0.0, None
@@ -149,13 +157,16 @@ def _spectrum(
         value, _, block, converged, _ = fiedler_pair(indptr, indices, start)
         if converged:
             return max(value, 0.0), block
-    value, block = _shift_invert_second(sparse.csr_array(laplacian(_adjacency(indptr, indices))))
+    value, block = _shift_invert_second(laplacian(_adjacency(indptr, indices)))
     return max(value, 0.0), block
 
 
 def _shift_invert_second(lap: sparse.csr_array) -> tuple[float, np.ndarray]:
     """``lambda_2`` of a connected Laplacian by shift-invert Lanczos, with the eigenvectors of
     ``lambda_2`` and ``lambda_3`` (a warm start for the compiled LOBPCG)."""
+    from scipy import sparse
+    from scipy.sparse.linalg import eigsh
+
     shift = -1e-3  # L - shift*I is positive definite: eigenvalues nearest it are 0, lambda_2, ...
     values, vectors = eigsh(sparse.csc_matrix(lap), k=3, sigma=shift, which="LM", tol=1e-10)
     order = np.argsort(values)
@@ -233,6 +244,8 @@ def min_pair_distance(positions: np.ndarray) -> float:
     positions = np.asarray(positions, dtype=float)
     if len(positions) < 2:
         return float("nan")
+    from scipy.spatial import cKDTree
+
     gaps, _ = cKDTree(positions).query(positions, k=2)
     return float(gaps[:, 1].min())
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 from numba import njit
@@ -32,24 +31,20 @@ def assumption1_problems(
     """Every way the placement breaks Assumption 1 or initial leader semi-connectivity.
 
     An empty list means the placement is valid. Each entry names the follower and why.
-    Neighbours come from a KD-tree, so this is O(n log n). ``table`` is the followers'
-    :func:`parameter_table` when the caller has it already.
+    Neighbours come from a hash grid, so this is O(n) for a swarm of bounded density.
+    ``table`` is the followers' :func:`parameter_table` when the caller has it already.
     """
-    from scipy.spatial import cKDTree  # loaded only when a placement is checked
-
     positions = np.asarray(positions, dtype=float)
     table = parameter_table(followers) if table is None else table
     inner, outer = table[:, INNER], table[:, OUTER]
-    tree = cKDTree(positions)
-    first, second, d = _close_pairs(tree, float(outer[1:].max()))
+    reach = float(outer[1:].max())
+    in_band, leader_in_a_band, nearest_d, nearest = _bands(
+        np.ascontiguousarray(positions), inner, outer, 1.0 / reach
+    )
     problems = []
-    in_band = np.zeros(len(positions), dtype=bool)
-    leader_in_a_band = False
-    for me, other in ((first, second), (second, first)):
-        band = (me > 0) & (d > inner[me]) & (d < outer[me])
-        in_band[me[band]] = True
-        leader_in_a_band |= bool(np.any(band & (other == 0)))
-    nearest_d, nearest = _nearest_other(tree, positions)
+    far = np.flatnonzero(nearest < 0)
+    if len(far) and len(positions) > 1:  # nobody within the largest outer radius: look farther
+        nearest_d[far], nearest[far] = _nearest_beyond(positions, far)
     for i in range(1, len(positions)):
         j = int(nearest[i])
         if nearest_d[i] <= inner[i]:
@@ -75,19 +70,60 @@ def assumption1_problems(
     return problems
 
 
-def _close_pairs(tree: Any, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Agent pairs ``(a, b)`` closer than ``radius`` (m), and their distances."""
-    pairs = tree.query_pairs(radius, output_type="ndarray")
-    a, b = pairs[:, 0], pairs[:, 1]
-    return a, b, np.linalg.norm(tree.data[a] - tree.data[b], axis=1)
+@njit(cache=True)
+def _bands(pos, inner, outer, inv_cell):
+    """One sweep of a hash grid with cells of the largest ``rho'``: per agent, whether some
+    other agent lies in its band ``rho'' < r < rho'``; whether the leader lies in a follower's
+    band; and the nearest other agent within one cell size (distance, m, and index, the lowest
+    on ties; ``inf`` and -1 when there is none)."""
+    count = len(pos)
+    starts, items, mask = grid.build(pos, np.arange(count), inv_cell)
+    reach2 = (1.0 / inv_cell) ** 2
+    in_band = np.zeros(count, dtype=np.bool_)
+    nearest_d = np.full(count, np.inf)
+    nearest = np.full(count, -1, dtype=np.int64)
+    leader_in_a_band = False
+    seen = np.empty(27, dtype=np.int64)
+    for i in range(count):
+        cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+        visited = 0
+        for q in range(27):
+            b = grid.neighbour_bucket(cx, cy, cz, q, mask)
+            repeat = False
+            for v in range(visited):
+                repeat = repeat or seen[v] == b
+            if repeat:
+                continue
+            seen[visited] = b
+            visited += 1
+            for k in range(starts[b], starts[b + 1]):
+                j = items[k]
+                if j == i:
+                    continue
+                d2 = (
+                    (pos[j, 0] - pos[i, 0]) ** 2
+                    + (pos[j, 1] - pos[i, 1]) ** 2
+                    + (pos[j, 2] - pos[i, 2]) ** 2
+                )
+                if d2 > reach2:
+                    continue
+                d = math.sqrt(d2)
+                if d < nearest_d[i] or (d == nearest_d[i] and j < nearest[i]):
+                    nearest_d[i], nearest[i] = d, j
+                if i > 0 and inner[i] < d < outer[i]:
+                    in_band[i] = True
+                    leader_in_a_band = leader_in_a_band or j == 0
+    return in_band, leader_in_a_band, nearest_d, nearest
 
 
-def _nearest_other(tree: Any, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance (m) to, and index of, each agent's nearest other agent."""
-    d, idx = tree.query(positions, k=2)
-    self_first = idx[:, 0] == np.arange(len(positions))
+def _nearest_beyond(positions: np.ndarray, agents: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance (m) to, and index of, the nearest other agent of each of ``agents``."""
+    from scipy.spatial import cKDTree  # only for agents with nobody within any outer radius
+
+    d, idx = cKDTree(positions).query(positions[agents], k=2)
+    self_first = idx[:, 0] == agents
+    rows = np.arange(len(agents))
     column = np.where(self_first, 1, 0)
-    rows = np.arange(len(positions))
     return d[rows, column], idx[rows, column]
 
 
