@@ -193,3 +193,35 @@ def test_leader_too_fast_breaks_a_guarantee_and_says_when():
     for name in broken:
         first = report["guarantees"][name]["first_violation"]
         assert 0.0 < first["time"] <= scenario.duration
+
+
+def test_lambda_2_on_its_own_schedule(monkeypatch):
+    """Where ``connectivity_period`` is a multiple of ``metrics_period``, ``lambda_2`` is
+    evaluated at every such frame only, equal there to the metrics computed from scratch, and
+    the report says how often each metric was evaluated."""
+    from swarmnav.frames.metrics import frame_metrics
+    from swarmnav.results.report import build_report
+
+    every_third = property(lambda s: 3 * s.metrics_period)
+    monkeypatch.setattr(sn.Scenario, "connectivity_period", every_third)
+    followers = tuple(sn.random_followers(60, seed=4))
+    positions = sn.generate_placement(followers, seed=4)
+    leader = sn.from_segments(positions[0], sn.leader_speed_bound(followers), [(6.0, [1, 0, 0])])
+    scenario = sn.Scenario(followers, positions, leader, dt=0.01, duration=6.0, record_every=10)
+    scenario = scenario.with_changes(metrics_every=2)
+    result = sn.simulate(scenario)
+    frames = np.arange(len(result.times))
+    evaluated = np.isfinite(result.min_pair_distance)
+    np.testing.assert_array_equal(evaluated, frames % 2 == 0)
+    np.testing.assert_array_equal(np.isfinite(result.algebraic_connectivity), frames % 6 == 0)
+    rho = scenario.table[:, 0]
+    fresh = frame_metrics(result.times, result.positions, rho, result.targets, result.t_select)
+    for name in ("components", "tree_depth", "min_pair_distance"):
+        np.testing.assert_allclose(getattr(result, name)[evaluated], fresh[name][evaluated])
+    lam = frames % 6 == 0
+    np.testing.assert_allclose(
+        result.algebraic_connectivity[lam], fresh["algebraic_connectivity"][lam], rtol=1e-3
+    )
+    entry = build_report(result)["metrics"]["evaluated"]
+    assert entry["algebraic_connectivity"] == {"frames": int(lam.sum()), "every_frames": 6}
+    assert entry["components"] == {"frames": int(evaluated.sum()), "every_frames": 2}

@@ -312,3 +312,37 @@ def test_result_metrics_on_a_run():
     assert values["tree_depth"][0] == 0 and values["tree_depth"][-1] >= 1
     some = metrics.result_metrics(result, frames=np.array([0, 57]))
     assert some["min_pair_distance"] == pytest.approx(values["min_pair_distance"][[0, 57]])
+
+
+def test_schedule_of_the_metrics_and_of_lambda_2():
+    chosen, spectrum = metrics.scheduled(first=38, count=45, every=4, spectrum_every=8)
+    np.testing.assert_array_equal(chosen, [2, 6, 10, 14, 18, 22, 26, 30, 34, 38, 42])  # 40 .. 80
+    np.testing.assert_array_equal(spectrum, [True, False] * 5 + [True])  # 40, 48, ..., 80
+    chosen, spectrum = metrics.scheduled(first=0, count=5, every=1, spectrum_every=0)
+    np.testing.assert_array_equal(chosen, range(5))
+    assert not spectrum.any()
+    chosen, spectrum = metrics.scheduled(first=0, count=5, every=0, spectrum_every=0)
+    assert len(chosen) == 0 and len(spectrum) == 0
+
+
+def test_tracker_reuses_an_unchanged_graph_and_warm_starts_a_changed_one(monkeypatch):
+    rng = np.random.default_rng(3)
+    positions = rng.uniform(0, 1, size=(400, 3)) * [30.0, 14.0, 8.0]
+    rho = np.r_[np.inf, np.full(399, 5.0)]
+    tracker = metrics.MetricsTracker(rho)
+    first = tracker.frame(positions)
+    calls = []
+    spectrum = metrics._spectrum
+    monkeypatch.setattr(
+        metrics, "_spectrum", lambda *a: calls.append(a[4] is not None) or spectrum(*a)
+    )
+    assert tracker.frame(positions) == first and calls == []  # the same graph: no solve
+    skipped = tracker.frame(positions + 0.3, spectrum=False)
+    assert math.isnan(skipped[0]) and skipped[1:] == first[1:] and calls == []
+    moved = positions + rng.normal(scale=0.2, size=positions.shape)
+    value, components, closest = tracker.frame(moved)
+    assert calls == [True]  # warm-started from the previous Fiedler vectors
+    graph = metrics.sensing_graph(moved, rho)
+    assert components == 1 == metrics.component_count(graph)
+    assert_within_kato_temple(value, graph.toarray())
+    assert closest == pytest.approx(brute_min_distance(moved))

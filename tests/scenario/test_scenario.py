@@ -543,3 +543,15 @@ def test_paper_has_table_1_and_a_valid_placement() -> None:
     assert sc.positions.shape == (11, 3)
     assert assumption1_problems(sc.positions, sc.followers) == []
     assert sc.description
+
+
+def test_lambda_2_evaluated_less_often_in_large_swarms() -> None:
+    paper = load_scenario("paper")
+    few = [paper.followers[0]] * 48
+    assert paper.with_changes(followers=tuple(few)).connectivity_period == 1  # every frame
+    for n, stride in ((1000, 1), (2000, 1), (10_000, 2), (100_000, 4), (1_000_000, 9)):
+        many = paper.with_changes(followers=(paper.followers[0],) * n, record_every=100)
+        assert many.metrics_period == 40  # ceil(4000 / record_every)
+        assert many.connectivity_period == 40 * stride
+        assert many.with_changes(metrics_every=7).connectivity_period == 7
+        assert many.with_changes(metrics_every=0).connectivity_period == 0

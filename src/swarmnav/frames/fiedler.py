@@ -51,9 +51,59 @@ def fiedler_pair(
         raise ValueError("the graph must be connected (a vertex has no link)")
     rng = np.random.default_rng(0)
     block += 1e-6 * np.abs(block).max(initial=1.0) * rng.standard_normal(block.shape)
-    return _lobpcg(
-        indptr.astype(np.int64), indices.astype(np.int64), block, tolerance, MAX_ITERATIONS
+    order = _breadth_first_order(indptr.astype(np.int64), indices.astype(np.int64))
+    local_indptr, local_indices = _relabelled(indptr.astype(np.int64), indices, order)
+    second, third, local, converged, iterations = _lobpcg(
+        local_indptr, local_indices, block[order], tolerance, MAX_ITERATIONS
     )
+    vectors = np.empty_like(local)
+    vectors[order] = local
+    return second, third, vectors, converged, iterations
+
+
+@njit(cache=True)
+def _breadth_first_order(indptr, indices):
+    """The vertices in breadth-first order from vertex 0 (then from each unreached one): a
+    numbering in which linked vertices are close, so the iteration's reads stay in cache."""
+    count = len(indptr) - 1
+    order = np.empty(count, dtype=np.int64)
+    placed = np.zeros(count, dtype=np.bool_)
+    head = tail = 0
+    for root in range(count):
+        if placed[root]:
+            continue
+        placed[root] = True
+        order[tail] = root
+        tail += 1
+        while head < tail:
+            i = order[head]
+            head += 1
+            for k in range(indptr[i], indptr[i + 1]):
+                j = indices[k]
+                if not placed[j]:
+                    placed[j] = True
+                    order[tail] = j
+                    tail += 1
+    return order
+
+
+@njit(cache=True)
+def _relabelled(indptr, indices, order):
+    """Compressed rows of the same graph with vertex ``order[r]`` renumbered ``r`` (32-bit
+    column numbers: half the memory traffic)."""
+    count = len(order)
+    rank = np.empty(count, dtype=np.int64)
+    for r in range(count):
+        rank[order[r]] = r
+    local_indptr = np.zeros(count + 1, dtype=np.int64)
+    local_indices = np.empty(len(indices), dtype=np.int32)
+    for r in range(count):
+        i = order[r]
+        start = local_indptr[r]
+        for k in range(indptr[i], indptr[i + 1]):
+            local_indices[start + k - indptr[i]] = rank[indices[k]]
+        local_indptr[r + 1] = start + indptr[i + 1] - indptr[i]
+    return local_indptr, local_indices
 
 
 @njit(cache=True)

@@ -53,8 +53,9 @@ DENSE_MAX_AGENTS = 200
 """Up to this many agents ``lambda_2`` comes from a dense eigensolver; beyond, from a sparse one."""
 
 DIRECT_MAX_AGENTS = 2000
-"""Up to this many agents a cold start factorises ``L`` (shift-invert); beyond, and whenever a
-warm start exists, the solver iterates (LOBPCG: cost about linear in the number of links)."""
+"""Up to this many agents a graph given without positions or a warm start has ``L`` factorised
+(shift-invert); otherwise the solver iterates (LOBPCG: cost about linear in the number of links
+per iteration)."""
 
 
 def sensing_pairs(positions: np.ndarray, sensing_radius: np.ndarray) -> np.ndarray:
@@ -134,8 +135,10 @@ def _spectrum(
     guess: np.ndarray | None,
 ) -> tuple[float, np.ndarray | None]:
     """``lambda_2`` of the graph given by compressed rows (``components`` of it), and the
-    Fiedler block for the next warm start. A cold LOBPCG starts from the principal axes of
-    ``positions`` ((N, 3), m) when given, else from random vectors."""
+    Fiedler block for the next warm start. LOBPCG starts from ``guess``, else from the principal
+    axes of ``positions`` ((N, 3), m) when given; without either, graphs of up to
+    :data:`DIRECT_MAX_AGENTS` vertices are factorised (shift-invert) and larger ones start from
+    random vectors."""
     from scipy.linalg import eigh
     from scipy.sparse.csgraph import laplacian
 
@@ -147,7 +150,7 @@ def _spectrum(
         (value,) = eigh(lap, eigvals_only=True, subset_by_index=[1, 1])
         return float(max(value, 0.0)), None
     warm = guess is not None and guess.shape == (count, 2)
-    if warm or count > DIRECT_MAX_AGENTS:
+    if warm or positions is not None or count > DIRECT_MAX_AGENTS:
         if warm:
             start = guess
         elif positions is not None:
@@ -185,23 +188,22 @@ class MetricsTracker:
         self.rho = np.array(sensing_radius, dtype=float)
         self.rho[0] = np.inf
         self._graph: tuple[np.ndarray, np.ndarray] | None = None
-        self._lam: float | None = None
+        self._lam = float("nan")
         self._block: np.ndarray | None = None
 
     def frame(self, positions: np.ndarray, spectrum: bool = True) -> tuple[float, int, float]:
         """``(lambda_2, components, min_pair_distance)`` at ``positions`` (m, (n+1, 3));
-        ``lambda_2`` is NaN unless ``spectrum``."""
-        indptr, indices, components, closest = mutual_graph(positions, self.rho)
+        ``lambda_2`` is NaN unless ``spectrum`` (and then the graph's links are not kept)."""
+        indptr, indices, components, closest = mutual_graph(positions, self.rho, spectrum)
         if not np.isfinite(closest):
             closest = min_pair_distance(positions)
+        if not spectrum:
+            return float("nan"), components, closest
         previous = self._graph
         if previous is None or not (
             np.array_equal(previous[0], indptr) and np.array_equal(previous[1], indices)
         ):
-            self._graph, self._lam = (indptr, indices), None
-        if not spectrum:
-            return float("nan"), components, closest
-        if self._lam is None:
+            self._graph = (indptr, indices)
             self._lam, block = _spectrum(indptr, indices, components, positions, self._block)
             self._block = block if block is not None else self._block
         return self._lam, components, closest

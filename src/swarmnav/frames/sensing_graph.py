@@ -19,7 +19,7 @@ from ..util import grid
 
 
 def mutual_graph(
-    positions: np.ndarray, sensing_radius: np.ndarray
+    positions: np.ndarray, sensing_radius: np.ndarray, links: bool = True
 ) -> tuple[np.ndarray, np.ndarray, int, float]:
     """``(indptr, indices, components, closest)`` of the mutual sensing graph.
 
@@ -27,7 +27,8 @@ def mutual_graph(
     ignored: the leader is linked to every follower that senses it). ``indptr``/``indices``
     are the symmetric adjacency's compressed rows (columns sorted), ``components`` the number
     of connected components, ``closest`` the smallest distance (m) between two agents, or
-    ``inf`` when no two are within the largest sensing radius of each other.
+    ``inf`` when no two are within the largest sensing radius of each other. With
+    ``links=False`` the graph itself is not kept (``indptr`` and ``indices`` come back empty).
     """
     pos = np.ascontiguousarray(positions, dtype=float)
     rho = np.array(sensing_radius, dtype=float)
@@ -35,7 +36,7 @@ def mutual_graph(
     reach = float(np.max(rho[1:])) if len(rho) > 1 else 1.0
     if not (math.isfinite(reach) and reach > 0.0):
         raise ValueError("sensing radii must be positive and finite")
-    return _mutual_graph(pos, rho, 1.0 / reach)
+    return _mutual_graph(pos, rho, 1.0 / reach, links)
 
 
 @njit(cache=True)
@@ -47,13 +48,13 @@ def _find(parent, i):
 
 
 @njit(cache=True)
-def _mutual_graph(pos, rho, inv_cell):
+def _mutual_graph(pos, rho, inv_cell, keep):
     count = len(pos)
     members = np.arange(count)
     starts, items, mask = grid.build(pos, members, inv_cell)
     reach2 = (1.0 / inv_cell) ** 2
-    first = np.empty(count * 8, dtype=np.int64)
-    second = np.empty(count * 8, dtype=np.int64)
+    first = np.empty(count * 8 if keep else 0, dtype=np.int64)
+    second = np.empty(count * 8 if keep else 0, dtype=np.int64)
     links = 0
     parent = np.arange(count)
     closest2 = np.inf
@@ -84,12 +85,13 @@ def _mutual_graph(pos, rho, inv_cell):
                 d = math.sqrt(d2)
                 if d > rho[i] or d > rho[j]:
                     continue
-                if links == len(first):
-                    first = np.concatenate((first, np.empty(len(first), dtype=np.int64)))
-                    second = np.concatenate((second, np.empty(len(second), dtype=np.int64)))
-                first[links] = i
-                second[links] = j
-                links += 1
+                if keep:
+                    if links == len(first):
+                        first = np.concatenate((first, np.empty(len(first), dtype=np.int64)))
+                        second = np.concatenate((second, np.empty(len(second), dtype=np.int64)))
+                    first[links] = i
+                    second[links] = j
+                    links += 1
                 a, c = _find(parent, i), _find(parent, j)
                 if a != c:
                     parent[max(a, c)] = min(a, c)
@@ -97,6 +99,8 @@ def _mutual_graph(pos, rho, inv_cell):
     for i in range(count):
         if _find(parent, i) == i:
             components += 1
+    if not keep:
+        return np.zeros(0, dtype=np.int64), first, components, math.sqrt(closest2)
     indptr, indices = _compressed_rows(first[:links], second[:links], count)
     return indptr, indices, components, math.sqrt(closest2)
 

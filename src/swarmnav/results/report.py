@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..frames.metrics import METRIC_NAMES
 from ..method.guarantees import GUARANTEES, RULES
 from ..method.parameters import PARAMETER_NAMES
 from ..util.version import __version__
@@ -80,7 +81,8 @@ def _violation_entry(result: SimulationResult, name: str) -> dict[str, Any]:
 
 
 def _metrics_entry(result: SimulationResult) -> dict[str, Any] | None:
-    """Extremes of the swarm metrics over the frames where they were evaluated."""
+    """Extremes of the swarm metrics over the frames where they were evaluated, and how often
+    each was: ``evaluated[name]`` gives the frames and the period (recorded frames)."""
     if result.min_pair_distance is None:
         return None
     evaluated = np.isfinite(np.asarray(result.min_pair_distance))
@@ -88,10 +90,20 @@ def _metrics_entry(result: SimulationResult) -> dict[str, Any] | None:
         return None
     gaps = np.asarray(result.min_pair_distance)
     closest = int(np.nanargmin(gaps))
+    lam = np.asarray(result.algebraic_connectivity)
+    periods = dict.fromkeys(METRIC_NAMES, result.scenario.metrics_period)
+    periods["algebraic_connectivity"] = result.scenario.connectivity_period
     return {
         "frames_evaluated": int(evaluated.sum()),
         "every_frames": result.scenario.metrics_period,
-        "min_algebraic_connectivity": float(np.nanmin(result.algebraic_connectivity)),
+        "evaluated": {
+            name: {
+                "frames": int(np.isfinite(np.asarray(getattr(result, name))).sum()),
+                "every_frames": periods[name],
+            }
+            for name in METRIC_NAMES
+        },
+        "min_algebraic_connectivity": _finite_min(lam),
         "max_components": int(np.nanmax(result.components)),
         "max_tree_depth": int(np.nanmax(result.tree_depth)),
         "min_pair_distance": float(gaps[closest]),

@@ -38,8 +38,8 @@ from .swarm_table import read_swarm
 
 SMALL_SWARM = 48
 """Swarms up to this many followers get their metrics at every recorded frame by default."""
-SPECTRUM_EVERY_METRICS_FROM = 10**12
-SPECTRUM_STRIDE = 1
+SPECTRUM_EVERY_METRICS_FROM = 2000
+"""Up to this many followers ``lambda_2`` is evaluated wherever the other metrics are."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,14 +109,16 @@ class Scenario:
 
     @property
     def connectivity_period(self) -> int:
-        """Recorded frames between evaluations of ``lambda_2`` (0: never): a multiple of
-        :attr:`metrics_period`. ``metrics_every``, when given, sets both; by default
-        swarms of more than :data:`SPECTRUM_EVERY_METRICS_FROM` followers get ``lambda_2`` at
-        every :data:`SPECTRUM_STRIDE`-th evaluation of the other metrics."""
+        """Recorded frames between evaluations of ``lambda_2`` (0: never), a multiple of
+        :attr:`metrics_period`. ``metrics_every``, when given, sets both. By default, beyond
+        :data:`SPECTRUM_EVERY_METRICS_FROM` followers, ``lambda_2`` is evaluated at every
+        ``round((n / 1250)^(1/3))``-th evaluation of the other metrics (2 at 10,000 followers,
+        4 at 100,000): an evaluation of ``lambda_2`` costs about ``n^(4/3)`` (the iterations
+        grow with the swarm's diameter), a step of the simulation about ``n``."""
         period = self.metrics_period
         if self.metrics_every is not None or self.n <= SPECTRUM_EVERY_METRICS_FROM:
             return period
-        return period * SPECTRUM_STRIDE
+        return period * max(1, round((self.n / 1250) ** (1 / 3)))
 
     @property
     def unsafe(self) -> bool:

@@ -117,9 +117,16 @@ def _check_columns(columns: dict[str, pd.Series], source: str) -> None:
 
 
 def _numbers(column: pd.Series, name: str, source: str) -> np.ndarray:
-    numeric = pd.to_numeric(column, errors="coerce")
-    values = numeric.to_numpy(dtype=float)
-    bad = ~np.isfinite(values) | column.map(lambda v: isinstance(v, bool)).to_numpy()
+    """The column as floats; a row that is not a finite number (a boolean included) raises
+    :class:`ScenarioError`. Only a column of mixed types is looked at value by value."""
+    import pandas as pd
+
+    values = pd.to_numeric(column, errors="coerce").to_numpy(dtype=float)
+    bad = ~np.isfinite(values)
+    if column.dtype == bool:
+        bad[:] = True
+    elif column.dtype == object:
+        bad |= column.map(lambda v: isinstance(v, bool)).to_numpy(dtype=bool)
     if bad.any():
         row = int(np.flatnonzero(bad)[0])
         raise ScenarioError(
