@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import swarmnav as sn
-from swarmnav.frames import metrics
+from swarmnav.frames import fiedler, metrics
 
 # --- brute force: every pair, every rule spelled out -------------------------------------------
 
@@ -230,6 +230,21 @@ def test_dense_batch_and_kd_tree_agree(seed, monkeypatch):
     assert_matches_brute_force(per_frame, *swarm)
 
 
+def laplacian_spectrum(adjacency):
+    return np.sort(np.linalg.eigvalsh(np.diag(adjacency.sum(axis=1)) - adjacency))
+
+
+def assert_within_kato_temple(value, adjacency):
+    """A Ritz value over vectors orthogonal to the constant is at least lambda_2; LOBPCG stops
+    at a residual of at most ``TOLERANCE * value``, and then (Kato-Temple, the interval up to
+    lambda_3 holding only lambda_2) ``value - lambda_2 <= residual^2 / (lambda_3 - value)``."""
+    spectrum = laplacian_spectrum(adjacency)
+    second, third = spectrum[1], spectrum[2]
+    assert value >= second - 1e-12
+    assert value < third
+    assert value - second <= (fiedler.TOLERANCE * value) ** 2 / (third - value) + 1e-12
+
+
 @pytest.mark.parametrize(("dense", "direct"), [(5, 10_000), (5, 10)])
 def test_sparse_eigensolvers_match_dense(dense, direct, monkeypatch):
     """Shift-invert Lanczos (``direct``) and LOBPCG (beyond it) against the dense spectrum."""
@@ -241,16 +256,40 @@ def test_sparse_eigensolvers_match_dense(dense, direct, monkeypatch):
     monkeypatch.setattr(metrics, "DENSE_MAX_AGENTS", dense)
     monkeypatch.setattr(metrics, "DIRECT_MAX_AGENTS", direct)
     graph = metrics.sensing_graph(positions, rho)
-    assert metrics.algebraic_connectivity(graph) == pytest.approx(
-        brute_lambda2(adjacency), rel=1e-6
-    )
+    cold = metrics.algebraic_connectivity(graph)
+    if direct > 80:  # shift-invert: converged to 1e-10
+        assert cold == pytest.approx(brute_lambda2(adjacency), rel=1e-9)
+    else:
+        assert_within_kato_temple(cold, adjacency)
     block = metrics.fiedler_block(graph)  # from shift-invert or LOBPCG: lambda_2, lambda_3
     assert block is not None and block.shape == (80, 2)
     moved = metrics.sensing_graph(positions + rng.normal(scale=0.05, size=positions.shape), rho)
-    expected = brute_lambda2(moved.toarray())
-    assert expected > 0
+    assert brute_lambda2(moved.toarray()) > 0
     warm = metrics.algebraic_connectivity(moved, guess=block)  # LOBPCG from the previous frame
-    assert warm == pytest.approx(expected, rel=1e-6)
+    assert_within_kato_temple(warm, moved.toarray())
+    assert warm == pytest.approx(brute_lambda2(moved.toarray()), rel=1e-3)
+
+
+def test_lobpcg_from_the_principal_axes_of_a_large_swarm(monkeypatch):
+    """The cold start of large swarms: a 1,200-agent cloud stretched along x, connected."""
+    monkeypatch.setattr(metrics, "DIRECT_MAX_AGENTS", 1000)  # the tracker uses LOBPCG too
+    rng = np.random.default_rng(11)
+    positions = rng.uniform(0, 1, size=(1200, 3)) * [45.0, 18.0, 9.0]
+    rho = np.full(1200, 5.0)
+    graph = metrics.sensing_graph(positions, rho)
+    assert metrics.component_count(graph) == 1
+    dense = graph.toarray()
+    value, third, vectors, converged, _ = fiedler.fiedler_pair(
+        graph.indptr, graph.indices, fiedler.principal_start(positions)
+    )
+    assert converged
+    assert_within_kato_temple(value, dense)
+    assert value <= third
+    # the Fiedler vector of a cloud this elongated varies along x, its longest extent
+    assert abs(np.corrcoef(vectors[:, 0], positions[:, 0])[0, 1]) > 0.9
+    tracker = metrics.MetricsTracker(np.r_[np.inf, rho[1:]])
+    assert tracker.frame(positions)[0] == pytest.approx(value, rel=1e-12)
+    assert tracker.frame(positions)[1:] == (1, pytest.approx(metrics.min_pair_distance(positions)))
 
 
 def test_min_pair_distance_sees_every_pair():
@@ -273,3 +312,37 @@ def test_result_metrics_on_a_run():
     assert values["tree_depth"][0] == 0 and values["tree_depth"][-1] >= 1
     some = metrics.result_metrics(result, frames=np.array([0, 57]))
     assert some["min_pair_distance"] == pytest.approx(values["min_pair_distance"][[0, 57]])
+
+
+def test_schedule_of_the_metrics_and_of_lambda_2():
+    chosen, spectrum = metrics.scheduled(first=38, count=45, every=4, spectrum_every=8)
+    np.testing.assert_array_equal(chosen, [2, 6, 10, 14, 18, 22, 26, 30, 34, 38, 42])  # 40 .. 80
+    np.testing.assert_array_equal(spectrum, [True, False] * 5 + [True])  # 40, 48, ..., 80
+    chosen, spectrum = metrics.scheduled(first=0, count=5, every=1, spectrum_every=0)
+    np.testing.assert_array_equal(chosen, range(5))
+    assert not spectrum.any()
+    chosen, spectrum = metrics.scheduled(first=0, count=5, every=0, spectrum_every=0)
+    assert len(chosen) == 0 and len(spectrum) == 0
+
+
+def test_tracker_reuses_an_unchanged_graph_and_warm_starts_a_changed_one(monkeypatch):
+    rng = np.random.default_rng(3)
+    positions = rng.uniform(0, 1, size=(400, 3)) * [30.0, 14.0, 8.0]
+    rho = np.r_[np.inf, np.full(399, 5.0)]
+    tracker = metrics.MetricsTracker(rho)
+    first = tracker.frame(positions)
+    calls = []
+    spectrum = metrics._spectrum
+    monkeypatch.setattr(
+        metrics, "_spectrum", lambda *a: calls.append(a[4] is not None) or spectrum(*a)
+    )
+    assert tracker.frame(positions) == first and calls == []  # the same graph: no solve
+    skipped = tracker.frame(positions + 0.3, spectrum=False)
+    assert math.isnan(skipped[0]) and skipped[1:] == first[1:] and calls == []
+    moved = positions + rng.normal(scale=0.2, size=positions.shape)
+    value, components, closest = tracker.frame(moved)
+    assert calls == [True]  # warm-started from the previous Fiedler vectors
+    graph = metrics.sensing_graph(moved, rho)
+    assert components == 1 == metrics.component_count(graph)
+    assert_within_kato_temple(value, graph.toarray())
+    assert closest == pytest.approx(brute_min_distance(moved))
