@@ -103,7 +103,9 @@ def _rule(error: dict[str, Any], model: type[BaseModel]) -> str:
     if kind == "extra_forbidden":
         return unknown_key(error["loc"][-1], keys_at(model, error["loc"][:-1]))
     if kind in _PLAIN:
-        message = _PLAIN[kind].format(**error.get("ctx", {}))
+        context = error.get("ctx", {})
+        count = context.get("min_length", context.get("max_length"))
+        message = _PLAIN[kind].format(**context, s="" if count == 1 else "s")
     else:
         message = error["msg"][0].lower() + error["msg"][1:]
     if "input" in error and kind != "value_error":
@@ -116,8 +118,8 @@ _PLAIN = {
     "model_attributes_type": "must be a table",
     "dict_type": "must be a table",
     "list_type": "must be a list",
-    "too_short": "must have at least {min_length} item(s)",
-    "too_long": "must have at most {max_length} item(s)",
+    "too_short": "must have at least {min_length} item{s}",
+    "too_long": "must have at most {max_length} item{s}",
 }
 """Pydantic's messages that would name its internals, in a file's words."""
 
