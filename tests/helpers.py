@@ -70,6 +70,21 @@ def run_cli(
     )
 
 
+def run_main(monkeypatch: Any, capsys: Any, *args: str | Path) -> tuple[int, str, str]:
+    """``swarmnav ARGS`` through the entry point in this process (faster than
+    :func:`run_cli`); its exit status, stdout and stderr."""
+    import pytest
+
+    from swarmnav import cli
+
+    monkeypatch.setattr(sys, "argv", ["swarmnav", *map(str, args)])
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main()
+    captured = capsys.readouterr()
+    code = exit_info.value.code
+    return (0 if code is None else code), captured.out, captured.err
+
+
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "swarmnav"
 
 

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import run_main as swarmnav
 
 import swarmnav as sn
-from swarmnav import cli
 
 
 @pytest.fixture(scope="module")
@@ -18,16 +16,6 @@ def run_dir(tmp_path_factory):
     result = sn.simulate(sn.load_scenario("paper").with_changes(duration=30.0))
     sn.save_run(result, out, figures=False)
     return out
-
-
-def swarmnav(monkeypatch, capsys, *args: str) -> tuple[int, str, str]:
-    """Run the ``swarmnav`` entry point in-process; (exit status, stdout, stderr)."""
-    monkeypatch.setattr(sys, "argv", ["swarmnav", *map(str, args)])
-    with pytest.raises(SystemExit) as exit_info:
-        cli.main()
-    captured = capsys.readouterr()
-    code = exit_info.value.code
-    return (0 if code is None else code), captured.out, captured.err
 
 
 def test_view_writes_the_page(run_dir, monkeypatch, capsys):
@@ -89,6 +77,32 @@ def test_export_to_a_chosen_file(run_dir, tmp_path, monkeypatch, capsys):
     assert code == 0 and target.read_text().startswith("frame,time,agent,x,y,z")
 
 
+@pytest.mark.parametrize(("name", "magic"), [("t.parquet", b"PAR1"), ("t.PQ", b"PAR1")])
+def test_export_format_follows_the_suffix(run_dir, tmp_path, monkeypatch, capsys, name, magic):
+    target = tmp_path / name
+    code, _, _ = swarmnav(monkeypatch, capsys, "export", run_dir, "--out", target)
+    assert code == 0 and target.read_bytes()[:4] == magic
+
+
+def test_export_mcap_by_suffix(run_dir, tmp_path, monkeypatch, capsys):
+    pytest.importorskip("foxglove", reason="the MCAP export needs foxglove-sdk (a dependency)")
+    target = tmp_path / "run.mcap"
+    code, out, _ = swarmnav(monkeypatch, capsys, "export", run_dir, "--out", target)
+    assert code == 0 and out == f"wrote {target}\n"
+    assert target.read_bytes()[:8] == b"\x89MCAP0\r\n"  # the MCAP magic
+
+
+def test_animate_size(run_dir, tmp_path, monkeypatch, capsys):
+    from PIL import Image
+
+    target = tmp_path / "small.gif"
+    args = ("animate", run_dir, "--out", target, "--fps", "2", "--duration", "1")
+    code, _, _ = swarmnav(monkeypatch, capsys, *args, "--size", "240x160")
+    assert code == 0
+    with Image.open(target) as gif:
+        assert gif.size == (240, 160)
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
@@ -97,7 +111,12 @@ def test_export_to_a_chosen_file(run_dir, tmp_path, monkeypatch, capsys):
         (("view", "{empty}"), "trajectory"),
         (("plot", "{run}", "--format", "jpeg"), "--format must be one of png, svg, pdf"),
         (("plot", "{run}", "--dpi", "lots"), "--dpi must be a whole number"),
-        (("export", "{run}", "--format", "xlsx"), "--format must be one of csv, parquet"),
+        (("export", "{run}", "--format", "xlsx"), "--format must be one of csv, parquet, mcap"),
+        (("export", "{run}", "--format", "csv", "--out", "{run}/a.mcap"), "does not match"),
+        (("export", "{run}", "--format", "mcap", "--out", "{run}/a.parquet"), "does not match"),
+        (("export", "{run}", "--out", "{run}/a.xlsx"), "cannot tell the format"),
+        (("animate", "{run}", "--out", "{run}/a.mp4", "--size", "big"), "--size"),
+        (("animate", "{run}", "--out", "{run}/a.mp4", "--size", "641x480"), "even"),
         (("animate", "{run}", "--out", "{run}/a.avi"), "--out must end in .mp4 or .gif"),
         (("animate", "{run}", "--out", "{run}/a.mp4", "--fps", "0"), "--fps"),
         (("animate", "{run}", "--out", "{run}/a.mp4", "--fps", "fast"), "--fps"),

@@ -82,3 +82,42 @@ def test_positions_are_interpolated(result):
     )
     np.testing.assert_array_equal(scene.positions(result.times[-1]), result.positions[-1])
     scene.fig.clear()
+
+
+@pytest.mark.parametrize(("fmt", "size"), [("gif", (200, 120)), ("mp4", (320, 180))])
+def test_size_gives_exactly_those_pixels(result, tmp_path, fmt, size):
+    path = animate.write_animation(
+        result, tmp_path / f"swarm.{fmt}", fps=4, duration=0.5, size=size
+    )
+    if fmt == "gif":
+        with Image.open(path) as gif:
+            assert gif.size == size
+        return
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    reader.close()
+    assert tuple(meta["size"]) == size
+
+
+@pytest.mark.parametrize(
+    ("text", "fmt", "message"),
+    [
+        ("1280", "mp4", "WIDTHxHEIGHT"),
+        ("axb", "gif", "WIDTHxHEIGHT"),
+        ("-5x100", "gif", "WIDTHxHEIGHT"),
+        ("63x100", "gif", "from 64 to 4096"),
+        ("100x4097", "gif", "from 64 to 4096"),
+        ("101x100", "mp4", "even"),
+    ],
+)
+def test_bad_sizes_are_refused(text, fmt, message):
+    with pytest.raises(ValueError, match=message):
+        animate.parse_size(text, fmt)
+
+
+def test_good_sizes_parse():
+    assert animate.parse_size("1280x720", "mp4") == (1280, 720)
+    assert animate.parse_size("101X64", "gif") == (101, 64)
+    assert animate.parse_size("64x4096", "gif") == (64, 4096)

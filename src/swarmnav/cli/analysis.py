@@ -14,10 +14,13 @@ from typing import Annotated
 import typer
 
 from ..results.result import SimulationResult
-from .app import BadInput, app
+from .app import FLAG, BadInput, app
 
 RunArgument = Annotated[
-    Path, typer.Argument(help="Run folder written by `swarmnav run`.", show_default=False)
+    Path,
+    typer.Argument(
+        metavar="RUN_DIR", help="Run folder written by `swarmnav run`.", show_default=False
+    ),
 ]
 
 
@@ -56,7 +59,7 @@ def _parent_folder(option: str, path: Path) -> None:
 def view(
     run_dir: RunArgument,
     open_page: Annotated[
-        bool, typer.Option("--open", help="Open the page in the default browser.")
+        bool, typer.Option("--open", **FLAG, help="Open the page in the default browser.")
     ] = False,
 ) -> None:
     """Write RUN_DIR/viewer.html: an interactive 3D viewer of the run (one file, offline).
@@ -76,35 +79,56 @@ def view(
 @app.command()
 def animate(
     run_dir: RunArgument,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Video file: .mp4 or .gif.")],
-    fps: Annotated[str, typer.Option("--fps", help="Frames per second (1-120).")] = "20",
+    out: Annotated[
+        Path, typer.Option("--out", "-o", metavar="FILE", help="Video file: .mp4 or .gif.")
+    ],
+    fps: Annotated[
+        str, typer.Option("--fps", metavar="N", help="Frames per second (1-120).")
+    ] = "20",
     duration: Annotated[
-        str, typer.Option("--duration", help="Video length in seconds (the whole run plays).")
+        str,
+        typer.Option(
+            "--duration", metavar="S", help="Video length in seconds (the whole run plays)."
+        ),
     ] = "10",
+    size: Annotated[
+        str | None,
+        typer.Option(
+            "--size",
+            metavar="WxH",
+            help="Frame size in pixels, e.g. 1280x720 (default 720x540 MP4, 432x324 GIF); "
+            "text scales with the height.",
+        ),
+    ] = None,
 ) -> None:
     """Write a 3D animation of the run (MP4 or GIF by the suffix of OUT).
 
     Trails, target links, the leader highlighted; the camera keeps the swarm in view.
     """
-    from ..viz.animation import check_options, write_animation
+    from ..viz.animation import check_options, parse_size, write_animation
 
     rate = _number("--fps", fps, int)
     seconds = _number("--duration", duration, float)
     try:
-        check_options(out, rate, seconds)
+        fmt = check_options(out, rate, seconds)
+        pixels = None if size is None else parse_size(size, fmt)
     except ValueError as error:
         raise BadInput(str(error)) from None
     _parent_folder("--out", out)
     result = load_run_dir(run_dir)
-    path = write_animation(result, out, fps=int(rate), duration=float(seconds))
+    path = write_animation(result, out, fps=int(rate), duration=float(seconds), size=pixels)
     print(f"wrote {path}")
 
 
 @app.command()
 def plot(
     run_dir: RunArgument,
-    fmt: Annotated[str, typer.Option("--format", "-f", help="png, svg or pdf.")] = "png",
-    dpi: Annotated[str, typer.Option("--dpi", help="Resolution of png files.")] = "150",
+    fmt: Annotated[
+        str, typer.Option("--format", "-f", metavar="png|svg|pdf", help="Figure file format.")
+    ] = "png",
+    dpi: Annotated[
+        str, typer.Option("--dpi", metavar="N", help="Resolution of png files (dots per inch).")
+    ] = "150",
 ) -> None:
     """Redraw every figure of the run into RUN_DIR from its saved trajectory (no simulation)."""
     from ..viz.figures import FORMATS, write_figures
@@ -121,23 +145,72 @@ def plot(
 @app.command()
 def export(
     run_dir: RunArgument,
-    fmt: Annotated[str, typer.Option("--format", "-f", help="csv or parquet.")] = "csv",
+    fmt: Annotated[
+        str | None,
+        typer.Option(
+            "--format",
+            "-f",
+            metavar="csv|parquet|mcap",
+            help="File format (default: from the suffix of --out, else csv).",
+            show_default=False,
+        ),
+    ] = None,
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="File to write (default RUN_DIR/frames.<format>)."),
+        typer.Option(
+            "--out", "-o", metavar="FILE", help="File to write (default RUN_DIR/frames.FORMAT)."
+        ),
     ] = None,
 ) -> None:
-    """Write the run as a table: one row per agent per recorded frame.
+    """Write the run as a table (csv, parquet) or as an MCAP file for Foxglove (mcap).
 
-    Columns: frame, time, agent, x, y, z, vx, vy, vz, target, distance, distance_ratio,
-    speed_ratio, accel_ratio, theta (SI units, angles in rad; see swarmnav.results.tables).
+    Table: one row per agent per recorded frame; columns frame, time, agent, x, y, z, vx, vy,
+    vz, target, distance, distance_ratio, speed_ratio, accel_ratio, theta (SI units, angles in
+    rad; see swarmnav.results.tables). MCAP: the agents as spheres coloured by status and the
+    target links (/swarm/scene, foxglove.SceneUpdate), each follower's indicators
+    (/followers/indicators) and the swarm metrics (/swarm/metrics), one message per recorded
+    frame at its time (see swarmnav.results.mcap_export).
     """
     from ..results.tables import EXPORT_FORMATS, export_table
 
-    fmt = _choice("--format", fmt, EXPORT_FORMATS)
+    fmt = export_format(fmt, out, (*EXPORT_FORMATS, "mcap"))
     path = out if out is not None else run_dir / f"frames.{fmt}"
     if out is not None:
         _parent_folder("--out", out)
-    result = load_run_dir(run_dir)
-    export_table(result, path, fmt)
+    if fmt == "mcap":
+        _export_mcap(load_run_dir(run_dir), path)
+    else:
+        export_table(load_run_dir(run_dir), path, fmt)
     print(f"wrote {path}")
+
+
+SUFFIX_FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet", ".mcap": "mcap"}
+"""Suffixes of ``--out`` that name an export format."""
+
+
+def export_format(fmt: str | None, out: Path | None, allowed: tuple[str, ...]) -> str:
+    """The export format: ``--format`` when given, else the one ``--out``'s suffix names, else
+    csv; :class:`BadInput` when the two disagree or ``--out``'s suffix names none."""
+    named = SUFFIX_FORMATS.get(out.suffix.lower()) if out is not None else None
+    if fmt is None:
+        if out is not None and named is None:
+            raise BadInput(
+                f"--out {out}: cannot tell the format from the suffix {out.suffix or '(none)'!r}"
+                f"; give --format {'|'.join(allowed)} or end the name in "
+                + ", ".join(SUFFIX_FORMATS)
+            )
+        return named or "csv"
+    fmt = _choice("--format", fmt, allowed)
+    if named is not None and named != fmt:
+        raise BadInput(f"--format {fmt} does not match --out {out} (a {named} file name)")
+    return fmt
+
+
+def _export_mcap(result: SimulationResult, path: Path) -> None:
+    try:
+        from ..results.mcap_export import export_mcap
+    except ImportError:
+        raise BadInput(
+            "--format mcap needs the foxglove-sdk package (pip install foxglove-sdk)"
+        ) from None
+    export_mcap(result, path)

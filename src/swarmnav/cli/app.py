@@ -13,12 +13,56 @@ from typing import Annotated, Any
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from typer.core import TyperCommand, TyperGroup
 
 EXIT_OK, EXIT_BROKEN, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 """Done and every guarantee held; done but a guarantee broke; bad input; interrupted."""
 
-app = typer.Typer(
+
+class _HelpWithoutType:
+    """``-h``/``--help`` listed without a type column (``<bool>``) in the help."""
+
+    def get_help_option(self, ctx: Any) -> Any:
+        option = super().get_help_option(ctx)  # type: ignore[misc]
+        if option is not None:
+            option.metavar = ""
+        return option
+
+
+def _no_type(ctx: Any) -> None:
+    return None
+
+
+class _Command(_HelpWithoutType, TyperCommand):
+    """A command whose help names arguments by their metavariable alone: ``RUN_DIR``, not
+    ``{RUN_DIR}`` in the usage line nor ``RUN_DIR <path>`` in the table."""
+
+    def collect_usage_pieces(self, ctx: Any) -> list[str]:
+        pieces = super().collect_usage_pieces(ctx)
+        return [p[1:-1] if p[:1] == "{" and p[-1:] == "}" else p for p in pieces]
+
+    def get_help(self, ctx: Any) -> str:
+        for param in self.params:
+            if param.param_type_name == "argument":
+                param.display_type_rich = _no_type  # type: ignore[method-assign]
+        return super().get_help(ctx)
+
+
+class _Group(_HelpWithoutType, TyperGroup):
+    pass
+
+
+class _App(typer.Typer):
+    """The Typer app whose commands all use :class:`_Command`."""
+
+    def command(self, *args: Any, cls: Any = None, **kwargs: Any) -> Any:
+        return super().command(*args, cls=cls or _Command, **kwargs)
+
+
+app = _App(
     name="swarmnav",
+    cls=_Group,
+    rich_markup_mode="markdown",
     help=(
         "Decentralized navigation of heterogeneous robot swarms in 3D. SCENARIO is a TOML "
         "file or the name of a built-in scenario (see `swarmnav scenarios`). Exit status: 0 "
@@ -27,11 +71,43 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 
+
+def _print_version(value: bool) -> None:
+    if value:
+        from ..util.version import __version__
+
+        print(f"swarmnav {__version__}")
+        raise typer.Exit(EXIT_OK)
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            callback=_print_version,
+            is_eager=True,
+            metavar="",
+            help="Print the version and exit.",
+        ),
+    ] = False,
+) -> None:
+    """The options before any command (the app's help text is given to :data:`app`)."""
+
+
 ScenarioArgument = Annotated[
-    str, typer.Argument(help="Scenario TOML file or built-in name.", show_default=False)
+    str,
+    typer.Argument(
+        metavar="SCENARIO", help="Scenario TOML file or built-in name.", show_default=False
+    ),
 ]
+
+FLAG = {"metavar": ""}
+"""Keyword arguments of every on/off option: no type column (``<bool>``) in the help."""
 
 
 class BadInput(Exception):

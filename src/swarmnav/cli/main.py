@@ -17,7 +17,7 @@ _USAGE_ERROR = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "Usag
 def main() -> None:
     """Entry point of the ``swarmnav`` script."""
     try:
-        status = app(standalone_mode=False)
+        status = app(args=sys.argv[1:] or ["--help"], prog_name="swarmnav", standalone_mode=False)
     except _USAGE_ERROR as error:
         if error.ctx is not None and type(error).__name__ == "NoArgsIsHelpError":
             print(error.ctx.get_help())

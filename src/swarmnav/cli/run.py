@@ -12,20 +12,23 @@ from rich.console import Console
 from rich.table import Table
 
 from ..method.placement import assumption1_problems
-from ..scenario.scenario import Scenario, builtin_names, load_scenario, summarize
+from ..scenario.scenario import Scenario, builtin_names, builtin_text, load_scenario, summarize
 from ..util.errors import ParameterError
-from .app import EXIT_BROKEN, EXIT_OK, BadInput, ProgressBar, ScenarioArgument, app, fail
+from .app import EXIT_BROKEN, EXIT_OK, FLAG, BadInput, ProgressBar, ScenarioArgument, app, fail
 
 
 @app.command()
 def run(
     scenario: ScenarioArgument,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (created).")],
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+    out: Annotated[
+        Path, typer.Option("--out", "-o", metavar="DIR", help="Output folder (created).")
+    ],
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", **FLAG, help="Print nothing.")] = False,
     stream: Annotated[
         bool | None,
         typer.Option(
             "--stream/--no-stream",
+            **FLAG,
             help="Stream frames to OUT/trajectory.h5 as they are recorded (default: when they "
             "would take more than 256 MiB of memory) instead of writing trajectory.npz.",
             show_default=False,
@@ -65,7 +68,9 @@ def _prepare_out(out: Path) -> None:
 @app.command()
 def check(
     scenario: ScenarioArgument,
-    as_json: Annotated[bool, typer.Option("--json", help="One JSON object on stdout.")] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", **FLAG, help="One JSON object on stdout.")
+    ] = False,
 ) -> None:
     """Validate SCENARIO only: the leader bound, each follower's gains and Assumption 1.
 
@@ -84,18 +89,21 @@ def check(
 
 @app.command()
 def generate(
-    n: Annotated[int, typer.Option("--n", min=1, help="Number of followers.")],
-    out: Annotated[Path, typer.Option("--out", "-o", help="File to write (.csv or .parquet).")],
+    n: Annotated[int, typer.Option("--n", min=1, metavar="N", help="Number of followers.")],
+    out: Annotated[
+        Path, typer.Option("--out", "-o", metavar="FILE", help="File to write (.csv or .parquet).")
+    ],
     seed: Annotated[
-        int, typer.Option("--seed", min=0, help="Seed of parameters and placement.")
+        int, typer.Option("--seed", min=0, metavar="S", help="Seed of parameters and placement.")
     ] = 0,
     planar: Annotated[
-        bool, typer.Option("--planar", help="Place every follower at z = 0.")
+        bool, typer.Option("--planar", **FLAG, help="Place every follower at z = 0.")
     ] = False,
     ranges: Annotated[
         list[str] | None,
         typer.Option(
             "--range",
+            metavar="NAME=LO,HI",
             help="Override a parameter's range, as NAME=LOW,HIGH (repeatable); the three "
             "inner radii take fractions of the next larger radius.",
         ),
@@ -126,8 +134,24 @@ def _parse_range(text: str) -> tuple[str, tuple[float, float]]:
 
 
 @app.command()
-def scenarios() -> None:
-    """List the built-in scenarios (usable wherever a scenario file is accepted)."""
+def scenarios(
+    name: Annotated[
+        str | None,
+        typer.Argument(
+            metavar="NAME",
+            help="Print this built-in as a scenario file to copy and edit.",
+            show_default=False,
+        ),
+    ] = None,
+) -> None:
+    """List the built-in scenarios (usable wherever a scenario file is accepted), or print one.
+
+    `swarmnav scenarios paper > mine.toml` gives a file to edit and run with `swarmnav run
+    mine.toml`.
+    """
+    if name is not None:
+        sys.stdout.write(builtin_text(name))
+        return
     for name in builtin_names():
         sc = load_scenario(name)
         print(f"{name:12s} {sc.n:6d} followers  {sc.duration:g} s  {sc.description}")
@@ -155,7 +179,7 @@ def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
         f"leader speed {sc.leader_speed:.6g} m/s"
         + ("" if not sc.unsafe else " [red](above the bound: guarantees do not apply)[/]")
     )
-    table = Table("follower", "h [m]", "V [m/s]", "a [1/s]", "a' [1/s]", "l")
+    table = Table("follower", "h [m]", "V [m/s]", "a [1/s]", "a' [1/s]", "l [-]")
     for entry in summary["followers"][:SUMMARY_ROWS]:
         table.add_row(
             str(entry["number"]),

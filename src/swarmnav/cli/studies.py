@@ -16,22 +16,28 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from .app import EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_OK, ProgressBar, app
+from .app import EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_OK, FLAG, ProgressBar, app
 
-SweepArgument = Annotated[Path, typer.Argument(help="Sweep TOML file.", show_default=False)]
+SweepArgument = Annotated[
+    Path, typer.Argument(metavar="SWEEP_FILE", help="Sweep TOML file.", show_default=False)
+]
 
 
 @app.command()
 def sweep(
     sweep_file: SweepArgument,
     out: Annotated[
-        Path, typer.Option("--out", "-o", help="Results folder (created; reused to resume).")
+        Path,
+        typer.Option(
+            "--out", "-o", metavar="DIR", help="Results folder (created; reused to resume)."
+        ),
     ],
     workers: Annotated[
         int | None,
         typer.Option(
             "--workers",
             "-w",
+            metavar="N",
             min=1,
             help="Local processes (default: every core); ignored with --scheduler.",
         ),
@@ -39,17 +45,21 @@ def sweep(
     scheduler: Annotated[
         str | None,
         typer.Option(
-            "--scheduler", help="Dask scheduler address (tcp://HOST:8786): run on that cluster."
+            "--scheduler",
+            metavar="ADDRESS",
+            help="Dask scheduler address (tcp://HOST:8786): run on that cluster.",
         ),
     ] = None,
     batch: Annotated[
         int | None,
-        typer.Option("--batch", min=1, help="Runs per task (default: about 1 s of work)."),
+        typer.Option(
+            "--batch", min=1, metavar="N", help="Runs per task (default: about 1 s of work)."
+        ),
     ] = None,
     retry_failed: Annotated[
-        bool, typer.Option("--retry-failed", help="Run the failed runs again.")
+        bool, typer.Option("--retry-failed", **FLAG, help="Run the failed runs again.")
     ] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", **FLAG, help="Print nothing.")] = False,
 ) -> None:
     """Run SWEEP_FILE: one row per run appended to OUT/results.parquet as runs finish.
 
@@ -121,8 +131,10 @@ class _Display:
 
 @app.command()
 def summarize(
-    folder: Annotated[Path, typer.Argument(help="Results folder of a sweep.")],
-    plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figures.")] = True,
+    folder: Annotated[Path, typer.Argument(metavar="DIR", help="Results folder of a sweep.")],
+    plots: Annotated[
+        bool, typer.Option("--plots/--no-plots", **FLAG, help="Write the figures.")
+    ] = True,
 ) -> None:
     """Summarise a sweep: a table and a figure per swept parameter.
 
@@ -149,8 +161,8 @@ _COLUMNS = {
     "distance_max_ratio": "r/rho",
     "speed_max_ratio": "u/U_L",
     "acceleration_max_ratio": "du/A",
-    "min_agent_distance": "min d",
-    "extent_mean": "extent",
+    "min_agent_distance": "min d [m]",
+    "extent_mean": "extent [m]",
 }
 _LEGEND = (
     "kept: share of runs that stayed leader semi-connected, with its 95 % Wilson interval; "
@@ -195,9 +207,15 @@ def _fmt(value: Any) -> str:
 @app.command("sweep-point")
 def sweep_point(
     sweep_file: SweepArgument,
-    run: Annotated[str, typer.Argument(help="Run id (or a unique prefix), as in results.")],
+    run: Annotated[
+        str,
+        typer.Argument(metavar="RUN_ID", help="Run id (or a unique prefix), as in the results."),
+    ],
     out: Annotated[
-        Path | None, typer.Option("--out", "-o", help="Scenario file to write (default: stdout).")
+        Path | None,
+        typer.Option(
+            "--out", "-o", metavar="FILE", help="Scenario file to write (default: stdout)."
+        ),
     ] = None,
 ) -> None:
     """Write the scenario file of one run of SWEEP_FILE (replay it with swarmnav run).

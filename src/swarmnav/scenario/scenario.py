@@ -123,6 +123,16 @@ def builtin_names() -> list[str]:
     )
 
 
+def builtin_text(name: str) -> str:
+    """The TOML file of the built-in scenario ``name``, as text to copy and edit;
+    :class:`ScenarioError` naming the built-ins when there is none of that name."""
+    if name not in builtin_names():
+        raise ScenarioError(
+            name, "", f"no such built-in scenario (built-ins: {', '.join(builtin_names())})"
+        )
+    return (resources.files("swarmnav.scenario") / "builtin" / f"{name}.toml").read_text()
+
+
 def load_scenario(path_or_name: str | Path, check_placement: bool = True) -> Scenario:
     """Load a scenario from a TOML file or a built-in name (see :func:`builtin_names`).
 
@@ -140,7 +150,7 @@ def scenario_text(path_or_name: str | Path) -> tuple[str, str]:
     if path.is_file():
         return read_text(path), name
     if name in builtin_names():
-        return (resources.files("swarmnav.scenario") / "builtin" / f"{name}.toml").read_text(), name
+        return builtin_text(name), name
     if path.is_dir():
         raise ScenarioError(name, "", "is a folder, not a scenario file")
     if path.suffix or path.parent != Path("."):

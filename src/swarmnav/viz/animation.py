@@ -55,22 +55,51 @@ def check_options(path: str | os.PathLike[str], fps: int, duration: float) -> st
     return fmt
 
 
+FRAME_HEIGHT = 5.4
+"""Height of the drawn frame (inches): the text keeps its share of the frame at any size."""
+
+MIN_SIDE, MAX_SIDE = 64, 4096
+"""Smallest and largest width or height (pixels) of ``--size``."""
+
+
+def parse_size(text: str, fmt: str = "gif") -> tuple[int, int]:
+    """``"WxH"`` as (width, height) in pixels; ValueError naming ``--size`` and the rule when the
+    text is not two whole numbers from :data:`MIN_SIDE` to :data:`MAX_SIDE` (even for MP4,
+    which H.264 needs)."""
+    width, sep, height = text.lower().partition("x")
+    if not sep or not width.strip().isdigit() or not height.strip().isdigit():
+        raise ValueError(f"--size must be WIDTHxHEIGHT in pixels, e.g. 1280x720 (got {text!r})")
+    size = int(width), int(height)
+    if not all(MIN_SIDE <= side <= MAX_SIDE for side in size):
+        raise ValueError(f"--size sides must be from {MIN_SIDE} to {MAX_SIDE} pixels (got {text})")
+    if fmt == "mp4" and any(side % 2 for side in size):
+        raise ValueError(f"--size sides must be even for MP4 (got {text})")
+    return size
+
+
 def write_animation(
     result: SimulationResult,
     path: str | os.PathLike[str],
     fps: int = DEFAULT_FPS,
     duration: float = DEFAULT_DURATION,
     dpi: int | None = None,
+    size: tuple[int, int] | None = None,
 ) -> Path:
     """Write the animation of ``result`` to ``path`` (``.mp4`` or ``.gif``): ``fps`` frames per
     second for ``duration`` seconds of video. Written under a temporary name in the same folder
-    and renamed onto ``path`` when complete. ``dpi`` defaults to 100 (MP4) or 60 (GIF) for a
-    7.2 x 5.4 inch frame."""
+    and renamed onto ``path`` when complete. ``size`` is (width, height) in pixels; without it
+    the frame is 7.2 x 5.4 inches at ``dpi``, by default 100 (MP4) or 60 (GIF). With it, the
+    resolution is ``height / 5.4``, so text and markers keep their share of the frame."""
     fmt = check_options(path, fps, duration)
     path = Path(path)
-    dpi = dpi or (100 if fmt == "mp4" else 60)
+    if size is not None:
+        dpi = size[1] / FRAME_HEIGHT
+        inches = (size[0] / dpi, FRAME_HEIGHT)
+    else:
+        dpi = dpi or (100 if fmt == "mp4" else 60)
+        inches = (7.2, FRAME_HEIGHT)
     count = max(2, round(fps * duration))
-    scene = _Scene(result, count)
+    scene = _Scene(result, count, inches)
     try:
         with atomic_path(path) as temporary, rc_context(_ffmpeg_rc() if fmt == "mp4" else {}):
             writer = _writer(fmt, fps)
@@ -105,7 +134,7 @@ def _writer(fmt: str, fps: int) -> FFMpegWriter | PillowWriter:
 class _Scene:
     """The figure and its artists; :meth:`draw` sets them for video frame ``k``."""
 
-    def __init__(self, result: SimulationResult, count: int) -> None:
+    def __init__(self, result: SimulationResult, count: int, inches: tuple[float, float]) -> None:
         self.result = result
         sc = result.scenario
         self.times = np.linspace(result.times[0], result.times[-1], count)
@@ -113,7 +142,7 @@ class _Scene:
         self.trailed = drawn_followers(sc.n)
         self.trail = max(TRAIL_FRACTION * (self.times[-1] - self.times[0]), 1e-9)
         self.centres, self.halves = _camera(result, self.times)
-        self.fig = Figure(figsize=(7.2, 5.4))  # fixed layout: no re-layout per frame
+        self.fig = Figure(figsize=inches)  # fixed layout: no re-layout per frame
         self.fig.subplots_adjust(left=0.0, right=0.95, bottom=0.03, top=0.95)
         self.ax = self.fig.add_subplot(projection="3d")
         self.ax.set_box_aspect((1.0, 1.0, 1.0), zoom=0.95)
