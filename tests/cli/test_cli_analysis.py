@@ -49,6 +49,7 @@ def test_plot_redraws_every_figure(run_dir, monkeypatch, capsys, fmt, magic):
         "fig5d_accel_ratio",
         "fig5e_theta",
         "fig6_swarm_metrics",
+        "fig7_target_tree",
     ]
     assert all(f.read_bytes().startswith(magic) for f in files)
     assert out.count("wrote ") == len(files)

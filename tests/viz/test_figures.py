@@ -15,9 +15,9 @@ from swarmnav.viz import figures as plots
 from swarmnav.viz import style
 
 PAPER = ["trajectories", "distance_ratio", "speed_ratio", "accel_ratio", "theta"]
-NAMES = [*PAPER, "swarm_metrics"]
+NAMES = [*PAPER, "swarm_metrics", "target_tree"]
 FILES = [f"fig5{letter}_{name}" for letter, name in zip("abcde", PAPER, strict=True)]
-FILES.append("fig6_swarm_metrics")
+FILES += ["fig6_swarm_metrics", "fig7_target_tree"]
 
 
 @pytest.fixture(scope="module")
@@ -33,6 +33,16 @@ def big_result() -> sn.SimulationResult:
     followers = sc.followers + sc.followers[:2]
     positions = sn.generate_placement(followers, seed=1)
     return sn.simulate(sc.with_changes(followers=followers, positions=positions, duration=5.0))
+
+
+def _manoeuvre_lines(ax):
+    return [
+        line
+        for line in ax.get_lines()
+        if line.get_linestyle() == ":"
+        and line.get_xdata()[0] == line.get_xdata()[1]
+        and line.get_color() == "0.45"
+    ]
 
 
 def _follower_lines(ax):
@@ -104,7 +114,7 @@ def test_trajectories_are_3d(result):
     assert leader.get_linewidth() > max(line.get_linewidth() for line in _follower_lines(ax))
     x, y, z = leader.get_data_3d()
     np.testing.assert_allclose(np.column_stack([x, y, z]), result.positions[:, 0])
-    starts = np.concatenate([c._offsets3d[0] for c in ax.collections if len(c._offsets3d[0])])
+    starts = np.concatenate([c._offsets3d[0] for c in ax.collections[:2]])  # followers, leader
     np.testing.assert_allclose(np.sort(starts), np.sort(result.positions[0, :, 0]))
 
 
@@ -114,7 +124,12 @@ def test_distance_ratio_lines_and_bound(result):
     lines = _follower_lines(ax)
     assert len(lines) == n
     assert len(_bound_lines(ax)) == 1
-    assert len(ax.get_lines()) == n + 1
+    # n followers, the bound, n lower bounds and the manoeuvres at 20 s (the run is 30 s)
+    assert len(ax.get_lines()) == n + 1 + n + 1
+    dotted = [line for line in ax.get_lines() if line.get_linestyle() == ":"]
+    lows = [line.get_ydata()[0] for line in dotted if line not in _manoeuvre_lines(ax)]
+    expected = [f.min_radius / f.sensing_radius for f in result.scenario.followers]
+    assert lows == pytest.approx(expected, rel=1e-12)  # follower order, one line each
     for i, line in enumerate(lines, start=1):
         assert line.get_label() == f"follower {i}"
         np.testing.assert_allclose(line.get_xdata(), result.times)
@@ -206,14 +221,19 @@ def test_crowds_get_a_summary_band(crowd_result):
     labels = {line.get_label(): line for line in ax.get_lines()}
     ratios = crowd_result.distance_ratio[:, 1:]
     some = np.isfinite(ratios).any(axis=1)
-    np.testing.assert_allclose(labels["max"].get_ydata()[some], np.nanmax(ratios[some], axis=1))
+    (worst,) = [label for label in labels if label.startswith("worst: follower ")]
+    number = int(worst.split()[2])
+    peaks = np.nanmax(np.where(np.isfinite(ratios), ratios, -np.inf), axis=0)
+    assert number == int(np.argmax(peaks)) + 1 and peaks[number - 1] == peaks.max()
+    np.testing.assert_array_equal(labels[worst].get_ydata(), ratios[:, number - 1])
     np.testing.assert_allclose(
         labels["median"].get_ydata()[some], np.nanmedian(ratios[some], axis=1)
     )
     assert len(_bound_lines(ax)) == 1
     assert len(ax.collections) == 2  # 5-95 % band and min-max envelope
+    assert len(ax.patches) == 1  # the range of the lower bounds rho'''/rho
     assert len(ax.figure.axes) == 1  # no colour bar: the band is not by follower
-    assert {"median", "max", "bound 1"} <= {t.get_text() for t in ax.get_legend().get_texts()}
+    assert {"median", worst, "bound 1"} <= {t.get_text() for t in ax.get_legend().get_texts()}
 
 
 def test_crowd_trajectories_draw_a_subset(crowd_result):
@@ -267,3 +287,78 @@ def test_plots_from_a_saved_run_match(result, tmp_path):
                 a.get_data_3d() if name == "trajectories" else a.get_ydata(),
                 b.get_data_3d() if name == "trajectories" else b.get_ydata(),
             )
+
+
+def test_manoeuvres_are_the_leaders_segment_changes():
+    from swarmnav.viz.marks import manoeuvres
+
+    leader = sn.load_scenario("paper").leader
+    assert manoeuvres(leader, 200.0) == [
+        (20.0, "+z"),
+        (50.0, "(-0.89, 0.45, 0)"),
+        (120.0, "(0.89, -0.45, 0)"),
+        (160.0, "-z"),
+        (190.0, "stop"),
+    ]
+    assert [t for t, _ in manoeuvres(leader, 100.0)] == [20.0, 50.0]  # only within the run
+
+
+@pytest.mark.parametrize("name", ["distance_ratio", "speed_ratio", "accel_ratio", "theta"])
+def test_every_time_plot_marks_the_manoeuvres(result, name):
+    ax = plots.FIGURES[name](result, None).axes[0]
+    assert [line.get_xdata()[0] for line in _manoeuvre_lines(ax)] == [20.0]
+    assert "+z" in [t.get_text() for t in ax.texts]
+
+
+def test_acceleration_axis_is_fitted_and_the_bound_named(result):
+    ax = plots.plot_accel_ratio(result).axes[0]
+    peak = np.nanmax(result.accel_peak_ratio[:, 1:])
+    assert peak < 0.5
+    assert ax.get_ylim()[1] == pytest.approx(1.25 * peak)
+    assert any("bound 1 is above the axis" in t.get_text() for t in ax.texts)
+    # the speed indicator comes near 1: not fitted, the bound is drawn inside the axes
+    speed = plots.plot_speed_ratio(result).axes[0]
+    assert speed.get_ylim()[1] >= 1.0
+
+
+def test_trajectories_have_equal_scales_and_end_markers(result):
+    ax = plots.plot_trajectories(result).axes[0]
+    spans = np.array([np.diff(ax.get_xlim()), np.diff(ax.get_ylim()), np.diff(ax.get_zlim())])
+    box = np.asarray(ax.get_box_aspect())
+    np.testing.assert_allclose(box / box.max(), (spans / spans.max()).ravel(), rtol=1e-9)
+    ends = [c for c in ax.collections if len(c._offsets3d[0]) == result.scenario.n]
+    assert any(np.allclose(np.column_stack(c._offsets3d), result.positions[-1, 1:]) for c in ends)
+    assert " 20 s" in [t.get_text() for t in ax.texts]
+
+
+def test_target_tree(result):
+    from swarmnav.frames.metrics import target_depths
+
+    ax = plots.FIGURES["target_tree"](result, None).axes[0]
+    depth = target_depths(result.targets, result.t_select)
+    followers = ax.collections[1]
+    points = followers.get_offsets()
+    joined = np.flatnonzero(depth[1:] > 0) + 1
+    np.testing.assert_allclose(points[:, 0], result.t_select[joined])
+    np.testing.assert_array_equal(points[:, 1], depth[joined])
+    links = ax.collections[0].get_segments()
+    assert len(links) == len(joined)
+    for (start, end), i in zip(links, joined, strict=True):
+        assert tuple(end) == (result.t_select[i], depth[i])
+        assert start[1] == depth[i] - 1  # the target is one link nearer the leader
+    assert f"depth {depth.max()}" in ax.get_title()
+
+
+def test_target_depths_by_hand():
+    from swarmnav.frames.metrics import target_depths
+
+    # 1 -> leader, 2 -> 1, 3 -> 2, 4 never selects
+    targets = np.array([-1, 0, 1, 2, -1])
+    t_select = np.array([np.nan, 1.0, 2.0, 3.0, np.nan])
+    assert target_depths(targets, t_select).tolist() == [0, 1, 2, 3, -1]
+
+
+def test_fig6_explains_the_rho3_line(result):
+    panels = plots.plot_swarm_metrics(result).axes
+    labels = [t.get_text() for t in panels[-1].get_legend().get_texts()]
+    assert any("not any two agents" in label for label in labels)

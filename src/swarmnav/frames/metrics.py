@@ -374,3 +374,11 @@ def result_metrics(result: Any, frames: np.ndarray | None = None) -> dict[str, n
     return frame_metrics(
         result.times[chosen], result.positions[chosen], rho, result.targets, result.t_select
     )
+
+
+def target_depths(targets: np.ndarray, t_select: np.ndarray) -> np.ndarray:
+    """Per agent, the number of target links from it to the leader (0 for the leader, -1 when
+    its chain of targets does not reach the leader or it never selects); ``targets`` and
+    ``t_select`` (s, NaN if never) are a run's final ones, shape (n+1,)."""
+    depth, _ = _chain_depths(targets, t_select)
+    return depth

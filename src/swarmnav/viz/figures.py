@@ -29,7 +29,9 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from ..util.atomic import atomic_path
-from .style import LEGEND_MAX, LINES_MAX, drawn_followers, follower_colors
+from .marks import BAND_ABOVE, envelope, manoeuvres, mark_manoeuvres
+from .style import LEGEND_MAX, drawn_followers, follower_colors
+from .tree_figure import plot_target_tree
 
 if TYPE_CHECKING:  # annotations only: the result object is a layer above
     from ..results.result import SimulationResult
@@ -49,7 +51,7 @@ def _axes(ax: Axes | None, projection: str | None = None) -> tuple[Figure, Axes]
 def _key(fig: Figure, ax: Axes, n: int) -> None:
     """A legend outside the axes for ``n <= 10`` followers, else a colour bar 'follower'
     (no colour bar on indicator figures drawn as a summary band)."""
-    if n <= LEGEND_MAX or (n > LINES_MAX and ax.name != "3d"):
+    if n <= LEGEND_MAX or (n > BAND_ABOVE and ax.name != "3d"):
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
         return
     mappable = ScalarMappable(Normalize(1, n), colormaps["viridis"])
@@ -66,43 +68,22 @@ def _follower_lines(
     result: SimulationResult, values: np.ndarray, ax: Axes, **style: object
 ) -> None:
     """Plot ``values[:, i]`` against time for every follower ``i``, labelled ``follower i``
-    (or, above :data:`LINES_MAX` followers, a summary band over followers)."""
-    if result.scenario.n > LINES_MAX:
-        _summary_band(result.times, values[:, 1:], ax, **style)
+    (or, above :data:`~swarmnav.viz.marks.BAND_ABOVE` followers, an envelope over followers
+    with the worst one named), with the leader's manoeuvres marked."""
+    if result.scenario.n > BAND_ABOVE:
+        envelope(result.times, values[:, 1:], ax, **style)
     else:
         for i, color in enumerate(follower_colors(result.scenario.n), start=1):
             ax.plot(result.times, values[:, i], color=color, lw=1.0, label=f"follower {i}", **style)
+    _time_axis(result, ax)
+
+
+def _time_axis(result: SimulationResult, ax: Axes, labels: bool = True) -> None:
+    """Label ``ax``'s time axis (s), fit it to the run and mark the leader's manoeuvres."""
     ax.set_xlabel("t [s]")
     ax.set_xlim(result.times[0], result.times[-1])
     ax.grid(alpha=0.3)
-
-
-def _summary_band(times: np.ndarray, values: np.ndarray, ax: Axes, **style: object) -> None:
-    """Median, 5-95 % band and min/max envelope over followers (``values`` (F, n)) per frame.
-
-    Frames where no follower has a value (NaN) are left blank.
-    """
-    some = np.any(np.isfinite(values), axis=1)
-    stats = np.full((5, len(times)), np.nan)
-    if some.any():
-        stats[:, some] = np.nanpercentile(values[some], [0, 5, 50, 95, 100], axis=1)
-    low, p5, median, p95, high = stats
-    step = "pre" if style.get("drawstyle") == "steps-pre" else None
-    ax.fill_between(
-        times,
-        low,
-        high,
-        color="tab:blue",
-        alpha=0.15,
-        lw=0,
-        step=step,
-        label="min-max over followers",
-    )
-    ax.fill_between(
-        times, p5, p95, color="tab:blue", alpha=0.35, lw=0, step=step, label="5-95 % of followers"
-    )
-    ax.plot(times, median, color="tab:blue", lw=1.2, label="median", **style)
-    ax.plot(times, high, color="tab:red", lw=0.8, label="max", **style)
+    mark_manoeuvres(ax, manoeuvres(result.scenario.leader, result.times[-1]), labels)
 
 
 def _ratio_plot(
@@ -111,28 +92,59 @@ def _ratio_plot(
     ylabel: str,
     title: str,
     ax: Axes | None,
+    fit: bool = False,
+    before_key: Callable[[Axes], None] | None = None,
     **style: object,
 ) -> Figure:
-    """A dimensionless indicator per follower against time, with its bound 1 dashed."""
+    """A dimensionless indicator per follower against time, with its bound 1 dashed.
+
+    With ``fit`` the y-axis is fitted to the data when its peak is under half the bound, and
+    the bound, then above the axis, is named at the top with the peak's share of it.
+    ``before_key`` draws more on the axes before the legend is made.
+    """
     fig, ax = _axes(ax)
     _follower_lines(result, values, ax, **style)
     ax.axhline(1.0, color="black", ls="--", lw=1.0, label="bound 1")
     finite = values[:, 1:][np.isfinite(values[:, 1:])]
-    top = max(1.0, float(finite.max())) if finite.size else 1.0
-    ax.set_ylim(-0.02 * top, 1.08 * top)  # a follower at rest (ratio 0) stays visible
+    peak = float(finite.max()) if finite.size else 0.0
+    top = max(1.0, peak)
+    if fit and 0.0 < peak < 0.5:
+        _bound_above(ax, peak)
+        ax.set_ylim(-0.02 * peak, 1.25 * peak)  # room for the note above the peak
+    else:
+        ax.set_ylim(-0.02 * top, 1.08 * top)  # a follower at rest (ratio 0) stays visible
+    if before_key is not None:
+        before_key(ax)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     _key(fig, ax, result.scenario.n)
     return fig
 
 
+def _bound_above(ax: Axes, peak: float) -> None:
+    """A note at the top of ``ax``: the bound 1 is above the fitted axis."""
+    ax.annotate(
+        f"bound 1 is above the axis: the peak {peak:.3g} is {100 * peak:.0f} % of it",
+        (0.5, 1.0),
+        xycoords="axes fraction",
+        xytext=(0, -3),
+        textcoords="offset points",
+        ha="center",
+        va="top",
+        fontsize="small",
+        bbox={"boxstyle": "round", "fc": "white", "ec": "0.6", "alpha": 0.9},
+    )
+
+
 def plot_trajectories(result: SimulationResult, ax: Axes | None = None) -> Figure:
     """Fig. 5(a): 3D trajectories (m) of every agent.
 
     The leader is a thick black line, followers use their colours; every start point is a
-    circle. Above :data:`LINES_MAX` followers only an evenly spread subset is drawn as lines.
-    ``ax``, when given, must be a 3D axes. Axis scales are equal unless one extent is under a
-    quarter of the largest (then that axis is stretched, so flat paths stay readable).
+    dot and every end point a square. The leader's path carries a tick (a small black dot,
+    labelled with its time) at each manoeuvre. Above
+    :data:`~swarmnav.viz.style.LINES_MAX` followers only an evenly spread subset is drawn as
+    lines. ``ax``, when given, must be a 3D axes. The three axes have equal scales (a metre is
+    as long on each).
     """
     fig, ax = _axes(ax, projection="3d")
     p = result.positions
@@ -141,11 +153,12 @@ def plot_trajectories(result: SimulationResult, ax: Axes | None = None) -> Figur
         ax.plot(*p[:, i].T, color=colors[i - 1], lw=1.0, label=f"follower {i}")
     ax.plot(*p[:, 0].T, color="black", lw=2.5, label="leader")
     ax.scatter(
-        *p[0, 1:].T, c=colors, s=18 if result.scenario.n <= LINES_MAX else 4, depthshade=False
+        *p[0, 1:].T, c=colors, s=18 if result.scenario.n <= BAND_ABOVE else 4, depthshade=False
     )
     ax.scatter(*p[0, 0], color="black", s=30, depthshade=False)
     ax.scatter([], [], [], facecolor="none", edgecolor="gray", label="start")
-    _equalish(ax, p.reshape(-1, 3))
+    _ends_and_ticks(result, ax, colors)
+    _equal_scales(ax, p.reshape(-1, 3))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -154,12 +167,29 @@ def plot_trajectories(result: SimulationResult, ax: Axes | None = None) -> Figur
     return fig
 
 
-def _equalish(ax: Axes, points: np.ndarray) -> None:
-    """Limits around ``points`` (m) with a box aspect proportional to the data extents."""
+def _ends_and_ticks(result: SimulationResult, ax: Axes, colors: list) -> None:
+    """End squares of every agent, and the leader's position at each manoeuvre, labelled."""
+    p = result.positions
+    small = result.scenario.n > BAND_ABOVE
+    ax.scatter(*p[-1, 1:].T, c=colors, s=4 if small else 22, marker="s", depthshade=False)
+    ax.scatter(*p[-1, 0], color="black", s=40, marker="s", depthshade=False)
+    ax.scatter([], [], [], marker="s", color="gray", label="end")
+    times = [t for t, _ in manoeuvres(result.scenario.leader, result.times[-1])]
+    if not times:
+        return
+    frames = np.clip(np.searchsorted(result.times, times), 0, len(result.times) - 1)
+    ax.scatter(*p[frames, 0].T, color="black", s=12, depthshade=False)
+    for frame in frames:
+        ax.text(*p[frame, 0], f" {result.times[frame]:g} s", fontsize="x-small", color="0.2")
+
+
+def _equal_scales(ax: Axes, points: np.ndarray) -> None:
+    """Limits around ``points`` (m) with a box aspect proportional to the data extents, so a
+    metre is as long on every axis (a flat extent is kept at 5 % of the largest)."""
     finite = points[np.all(np.isfinite(points), axis=1)]
     lo, hi = finite.min(axis=0), finite.max(axis=0)
     span = np.maximum(hi - lo, 1e-9)
-    span = np.maximum(span, 0.25 * span.max())
+    span = np.maximum(span, 0.05 * span.max())
     mid = (lo + hi) / 2
     half = 0.52 * span
     ax.set_xlim(mid[0] - half[0], mid[0] + half[0])
@@ -172,16 +202,33 @@ def plot_distance_ratio(result: SimulationResult, ax: Axes | None = None) -> Fig
     """Fig. 5(b): distance indicator ``r_i / rho_i`` (dimensionless) against time (s).
 
     ``r_i`` (m) is the distance to the target, ``rho_i`` the ``sensing_radius`` (m); a line
-    starts when its follower selects a target. Staying under the dashed bound 1 means the
-    target is always sensed.
+    starts when its follower selects a target. Both sides of the guarantee are drawn:
+    staying under the dashed bound 1 means the target is always sensed, staying over the
+    dotted lower bound ``rho'''_i / rho_i`` (one per follower in its colour; above
+    :data:`~swarmnav.viz.marks.BAND_ABOVE` followers the grey band of their range) means it
+    never comes closer than ``rho'''_i``.
     """
     return _ratio_plot(
         result,
         result.distance_ratio,
         r"$r_i/\rho_i$  (dimensionless)",
-        r"Distance indicator $r_i/\rho_i$",
+        r"Distance indicator $r_i/\rho_i$, between $\rho'''_i/\rho_i$ and 1",
         ax,
+        before_key=lambda axes: _lower_bounds(result, axes),
     )
+
+
+def _lower_bounds(result: SimulationResult, ax: Axes) -> None:
+    """The distance guarantee's lower side, ``rho'''_i / rho_i`` (dimensionless)."""
+    lows = np.array([f.min_radius / f.sensing_radius for f in result.scenario.followers])
+    if result.scenario.n > BAND_ABOVE:
+        label = rf"range of $\rho'''_i/\rho_i$ ({lows.min():.2g}-{lows.max():.2g})"
+        ax.axhspan(lows.min(), lows.max(), color="0.5", alpha=0.2, lw=0, label=label)
+        return
+    colors = follower_colors(result.scenario.n)
+    for i, (low, color) in enumerate(zip(lows, colors, strict=True)):
+        label = r"lower bounds $\rho'''_i/\rho_i$" if i == 0 else None
+        ax.axhline(low, color=color, ls=":", lw=1.2, label=label)
 
 
 def plot_speed_ratio(result: SimulationResult, ax: Axes | None = None) -> Figure:
@@ -212,6 +259,7 @@ def plot_accel_ratio(result: SimulationResult, ax: Axes | None = None) -> Figure
         r"$|\dot{u}_i|/A_i$  (dimensionless, peak per frame)",
         r"Acceleration indicator $|\dot{u}_i|/A_i$",
         ax,
+        fit=True,
         drawstyle="steps-pre",
     )
 
@@ -255,6 +303,7 @@ def plot_swarm_metrics(result: SimulationResult, ax: Axes | None = None) -> Figu
     times = np.asarray(result.times)[evaluated]
     values = {name: v[evaluated] for name, v in values.items()}
     split = values["components"] > 1
+    marks = manoeuvres(result.scenario.leader, result.times[-1])
     panels = []
     for row, name in enumerate(METRIC_NAMES):
         panel = fig.add_subplot(grid[row], sharex=panels[0] if panels else None)
@@ -270,9 +319,15 @@ def plot_swarm_metrics(result: SimulationResult, ax: Axes | None = None) -> Figu
             panel.yaxis.set_major_locator(MaxNLocator(integer=True))
         panel.set_ylim(bottom=0.0, top=max(1.0, 1.1 * float(np.nanmax(values[name]))))
         panel.tick_params(labelbottom=row == len(METRIC_NAMES) - 1)
+        mark_manoeuvres(panel, marks, labels=row == 0)
     smallest = min(f.min_radius for f in result.scenario.followers)
     panels[-1].axhline(
-        smallest, color="black", ls="--", lw=1.0, label=rf"smallest $\rho'''$ = {smallest:g} m"
+        smallest,
+        color="black",
+        ls="--",
+        lw=1.0,
+        label=rf"smallest $\rho'''$ = {smallest:g} m: it bounds a follower and its target,"
+        "\nnot any two agents (the method does not keep others apart)",
     )
     panels[-1].legend(loc="upper right", fontsize="small")
     panels[-1].set_xlabel("t [s]")
@@ -306,8 +361,10 @@ FIGURES: dict[str, PlotFunction] = {
     "accel_ratio": plot_accel_ratio,
     "theta": plot_theta,
     "swarm_metrics": plot_swarm_metrics,
+    "target_tree": plot_target_tree,
 }
-"""Figure name -> plotting function: the paper's Fig. 5(a) to 5(e), then the swarm metrics."""
+"""Figure name -> plotting function: the paper's Fig. 5(a) to 5(e), then the swarm metrics and
+the target tree."""
 
 FILE_STEMS = {
     "trajectories": "fig5a_trajectories",
@@ -316,6 +373,7 @@ FILE_STEMS = {
     "accel_ratio": "fig5d_accel_ratio",
     "theta": "fig5e_theta",
     "swarm_metrics": "fig6_swarm_metrics",
+    "target_tree": "fig7_target_tree",
 }
 """Figure name -> file name without extension."""
 
