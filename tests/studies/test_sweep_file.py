@@ -81,7 +81,8 @@ def test_range_step_log_and_drawn_axes():
 def test_run_ids_are_stable_and_seeds_depend_on_point_and_repeat_only():
     sweep = sweep_of({"seed": 3, "repeats": 2, "axes": {"leader.speed_factor": [0.5, 1.0]}})
     runs = sweep.runs()
-    assert runs[0].run_id == run_id({"leader.speed_factor": 0.5}, 0)
+    assert [r.run_id for r in runs] == ["p000-r0", "p000-r1", "p001-r0", "p001-r1"]
+    assert [r.run_id for r in sweep_of({"repeats": 2}).runs()] == ["p000-r0", "p000-r1"]
     seeds = [sweep.seeds(r) for r in runs]
     assert len({s.simulation for s in seeds}) == 4
     assert seeds == [sweep.seeds(r) for r in reversed(runs)][::-1]  # order does not matter
@@ -90,6 +91,14 @@ def test_run_ids_are_stable_and_seeds_depend_on_point_and_repeat_only():
     )
     p = paired.runs()
     assert paired.seeds(p[0]) == paired.seeds(p[2]) != paired.seeds(p[1])
+
+
+def test_run_ids_are_readable_padded_and_never_a_prefix_of_another():
+    assert run_id(3, 1, 10, 2) == "p003-r1"
+    assert run_id(1234, 7, 2000, 11) == "p1234-r07"
+    ids = [run_id(p, r, 1200, 12) for p in range(1200) for r in range(12)]
+    assert ids == sorted(ids) and len(set(ids)) == len(ids)
+    assert len({len(i) for i in ids}) == 1  # one width: no id is a prefix of another
 
 
 def test_speed_factor_sets_the_speed_from_the_bound_and_allows_unsafe_above_one():

@@ -117,7 +117,8 @@ def test_rows_agree_with_swarmnav_run_of_the_exported_point(small, tmp_path):
     path, frame = small
     row = frame.iloc[-1]  # speed factor 1.6: outside the guarantees
     scenario_file = tmp_path / "point.toml"
-    export = [*COMMAND, "sweep-point", str(path), row["run_id"][:8], "--out", str(scenario_file)]
+    assert row["run_id"] == "p003-r1"
+    export = [*COMMAND, "sweep-point", str(path), row["run_id"], "--out", str(scenario_file)]
     subprocess.run(export, check=True, env=ENV, timeout=300)
     done = subprocess.run(
         [*COMMAND, "run", str(scenario_file), "--out", str(tmp_path / "run"), "--quiet"],
@@ -149,6 +150,22 @@ def test_a_failed_run_is_recorded_and_does_not_stop_the_sweep(tmp_path):
     frame = load_sweep(tmp_path / "out")
     failed = frame[frame["status"] == "failed"]
     assert len(frame) == 8 and len(failed) == 4
+    # listed at the end: the ids of sigma = 3 (points 1 and 3, the last axis fastest)
+    listed = done.stdout.splitlines()
+    start = listed.index(
+        "4 failed run(s) (replay one with swarmnav sweep-point SWEEP_FILE RUN_ID):"
+    )
+    lines = listed[start + 1 : start + 5]
+    assert [line.split(":")[0].strip() for line in lines] == [
+        "p001-r0",
+        "p001-r1",
+        "p003-r0",
+        "p003-r1",
+    ]
+    assert all("follower 1: sigma: must satisfy |sigma| <= 1" in line for line in lines)
+    assert failed["run_id"].tolist() == ["p001-r0", "p001-r1", "p003-r0", "p003-r1"]
+    assert not (tmp_path / "out" / ".lock").exists()  # no lock left behind
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["runs", "sweep.json"]
     assert (failed["followers.*.sigma"] == 3.0).all()
     assert failed["error"].str.contains(r"follower 1: sigma: must satisfy \|sigma\| <= 1").all()
     assert frame.loc[frame["status"] == "done", "connected_always"].notna().all()

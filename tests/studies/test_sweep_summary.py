@@ -24,6 +24,7 @@ from swarmnav.studies.summary import (
     wilson_interval,
     write_summary,
 )
+from swarmnav.util.errors import SweepError
 from swarmnav.util.toml import dumps
 
 SWEEP = """
@@ -158,3 +159,26 @@ def test_wilson_interval_holds_its_estimate_and_stays_in_0_1(runs):
         low, high = wilson_interval(kept, runs)
         assert 0.0 <= low <= kept / runs <= high <= 1.0
     assert wilson_interval(runs, runs)[1] == 1.0 and wilson_interval(0, runs)[0] == 0.0
+
+
+def test_a_second_store_is_refused_and_the_lock_file_goes_with_the_first(tmp_path):
+    from swarmnav.studies.store import LOCK, SweepStore
+
+    manifest = {"format": 1, "sweep": {}, "base": {}}
+    with SweepStore(tmp_path, manifest):
+        assert (tmp_path / LOCK).exists()
+        with pytest.raises(SweepError, match="another sweep is writing here"):
+            SweepStore(tmp_path, manifest)
+    assert not (tmp_path / LOCK).exists()
+    with SweepStore(tmp_path, manifest):  # free again
+        pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs", "sweep.json"]
+
+
+def test_results_of_an_older_sweep_are_still_read(tmp_path):
+    from swarmnav.studies.store import LEGACY_RESULTS, parts_folder
+
+    (tmp_path / LEGACY_RESULTS).mkdir()
+    assert parts_folder(tmp_path) == tmp_path / LEGACY_RESULTS
+    (tmp_path / LEGACY_RESULTS).rmdir()
+    assert parts_folder(tmp_path).name == "runs"

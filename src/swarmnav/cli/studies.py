@@ -61,10 +61,11 @@ def sweep(
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", **FLAG, help="Print nothing.")] = False,
 ) -> None:
-    """Run SWEEP_FILE: one row per run appended to OUT/results.parquet as runs finish.
+    """Run SWEEP_FILE: one row per run appended to OUT/runs/ (Parquet parts) as runs finish.
 
     Running the same command again skips the runs already recorded and finishes the rest. A
-    run that fails is recorded with its message and does not stop the sweep. Exit status 0
+    run that fails is recorded with its message and does not stop the sweep; the failed runs
+    are listed at the end with their run ids (p003-r1: point 3, repeat 1). Exit status 0
     when every run is recorded and none failed, 1 when some failed, 2 on bad input, 130 when
     interrupted (finished runs are kept).
     """
@@ -88,8 +89,28 @@ def sweep(
         signal.signal(signal.SIGTERM, previous)
         show.stop()
     if not quiet:
-        print(f"{spec.spec.name}: {show.line()}; results in {out}/results.parquet")
+        _print_failures(out)
+        print(f"{spec.spec.name}: {show.line()}; results in {out} (swarmnav summarize {out})")
     raise typer.Exit(EXIT_BROKEN if state.failed else EXIT_OK)
+
+
+FAILURES_SHOWN = 20
+"""Failed runs listed at the end of a sweep (all are in the results)."""
+
+
+def _print_failures(out: Path) -> None:
+    """List the failed runs recorded in ``out``: run id and message, one line each."""
+    from ..studies.store import load_sweep
+
+    frame = load_sweep(out)
+    failed = frame[frame["status"] == "failed"]
+    if failed.empty:
+        return
+    print(f"{len(failed)} failed run(s) (replay one with swarmnav sweep-point SWEEP_FILE RUN_ID):")
+    for run, error in zip(failed["run_id"][:FAILURES_SHOWN], failed["error"], strict=False):
+        print(f"  {run}: {' '.join(str(error).split())}")
+    if len(failed) > FAILURES_SHOWN:
+        print(f"  ... and {len(failed) - FAILURES_SHOWN} more (swarmnav.load_sweep({str(out)!r}))")
 
 
 def _raise_interrupt(signum: int, frame: Any) -> None:

@@ -2,8 +2,9 @@
 
     DIR/
       sweep.json             what the sweep is: the sweep file as parsed and its base scenario
-      results.parquet/       one Parquet part per finished batch: part-000001.parquet, ...
-      .lock                  held while a sweep writes here (a second one is refused)
+      runs/                  a folder of Parquet parts, one row per run, one part per finished
+                             batch: part-000001.parquet, ... (older sweeps: results.parquet/)
+      .lock                  exists while a sweep writes here (a second one is refused)
 
 Each part is written under a temporary name and renamed into place, so a killed sweep leaves
 only complete parts (and perhaps a hidden temporary file, removed on the next start). A row
@@ -14,6 +15,7 @@ latest part wins. :func:`load_sweep` reads the folder back as one pandas DataFra
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 from typing import Any
@@ -25,7 +27,9 @@ from ..util.errors import SweepError
 from .rows import FIGURE_DTYPES
 from .sweep import Sweep
 
-MANIFEST, RESULTS, LOCK = "sweep.json", "results.parquet", ".lock"
+MANIFEST, RESULTS, LOCK = "sweep.json", "runs", ".lock"
+LEGACY_RESULTS = "results.parquet"
+"""What :data:`RESULTS` was called before: still read, and resumed in place."""
 FORMAT = 1
 IDENTITY_DTYPES = {"run_id": "string", "point": "int64", "repeat": "int64", "seed": "int64"}
 STATUS_DTYPES = {"status": "string", "error": "string"}
@@ -80,9 +84,9 @@ class SweepStore:
     def __init__(self, folder: str | Path, manifest: dict[str, Any]) -> None:
         self.folder = Path(folder)
         self.manifest = manifest
-        self.parts = self.folder / RESULTS
         if self.folder.exists() and not self.folder.is_dir():
             raise SweepError(str(self.folder), "--out must be a folder (a file is in the way)")
+        self.parts = parts_folder(self.folder)
         self.parts.mkdir(parents=True, exist_ok=True)
         self._lock = _lock(self.folder / LOCK)
         try:
@@ -105,8 +109,9 @@ class SweepStore:
         return self._lock.fileno() if self._lock is not None else -1
 
     def close(self) -> None:
-        """Release the lock."""
+        """Release the lock and remove its file (none is left behind)."""
         if self._lock is not None:
+            Path(self._lock.name).unlink(missing_ok=True)
             self._lock.close()
             self._lock = None
 
@@ -156,19 +161,36 @@ class SweepStore:
 
 
 def _lock(path: Path) -> Any:
-    handle = open(path, "a")  # noqa: SIM115 - held open for the life of the store
+    """The open, locked lock file at ``path``. The holder removes the file when it is done, so
+    a lock taken on a file that was removed meanwhile is not a lock: then try again."""
     try:
         import fcntl
     except ImportError:  # no advisory locks here: rely on the user
-        return handle
-    try:
-        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
+        return open(path, "a")
+    while True:
+        handle = open(path, "a")  # noqa: SIM115 - held open for the life of the store
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.close()
+            raise SweepError(
+                str(path.parent), "another sweep is writing here (wait for it or use another --out)"
+            ) from None
+        try:
+            if os.stat(path).st_ino == os.fstat(handle.fileno()).st_ino:
+                return handle
+        except FileNotFoundError:
+            pass
         handle.close()
-        raise SweepError(
-            str(path.parent), "another sweep is writing here (wait for it or use another --out)"
-        ) from None
-    return handle
+
+
+def parts_folder(folder: Path) -> Path:
+    """The folder of Parquet parts of the results folder ``folder``: :data:`RESULTS`, or
+    :data:`LEGACY_RESULTS` where an older sweep wrote it."""
+    legacy = folder / LEGACY_RESULTS
+    if legacy.is_dir() and not (folder / RESULTS).exists():
+        return legacy
+    return folder / RESULTS
 
 
 def part_files(parts: Path) -> list[Path]:
@@ -214,20 +236,20 @@ def _latest(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def load_sweep(folder: str | Path) -> pd.DataFrame:
-    """The results of a sweep folder (or its ``results.parquet``) as a DataFrame.
+    """The results of a sweep folder (or its folder of parts) as a DataFrame.
 
     One row per run, sorted by point then repeat, whatever the number of workers or
     interruptions; columns as in :mod:`swarmnav.studies.worker` and :mod:`swarmnav.studies.rows`.
     ``attrs["sweep"]`` holds ``sweep.json`` (the axes, the random parameters, the name).
     """
     folder = Path(folder)
-    if folder.name == RESULTS:
+    if folder.name in (RESULTS, LEGACY_RESULTS) and (folder.parent / MANIFEST).is_file():
         folder = folder.parent
     manifest_path = folder / MANIFEST
     if not manifest_path.is_file():
         raise SweepError(str(folder), f"not a sweep results folder (no {MANIFEST})")
     manifest = json.loads(manifest_path.read_text())
-    frame = _read_parts(part_files(folder / RESULTS))
+    frame = _read_parts(part_files(parts_folder(folder)))
     frame = _typed(frame) if frame.empty else _latest(frame)
     frame.attrs["sweep"] = manifest
     return frame

@@ -16,8 +16,6 @@ swarm the leader goes at the swarm's bound unless the sweep sets ``leader.speed`
 from __future__ import annotations
 
 import copy
-import hashlib
-import json
 import math
 import numbers
 import pickle
@@ -77,15 +75,18 @@ class Sweep:
 
     def runs(self) -> list[RunSpec]:
         """Every run, point by point (the last axis fastest), repeats innermost."""
+        points, repeats = self.spec.points, self.spec.repeats
         return [
-            RunSpec(run_id(params, repeat), point, repeat, params)
+            RunSpec(run_id(point, repeat, points, repeats), point, repeat, params)
             for point, params in enumerate(self.spec.point_values())
-            for repeat in range(self.spec.repeats)
+            for repeat in range(repeats)
         ]
 
     def find(self, run_id_: str) -> RunSpec:
         """The run with this id (a unique prefix will do); raises ScenarioError."""
-        found = [r for r in self.runs() if r.run_id.startswith(run_id_)]
+        runs = self.runs()
+        found = [r for r in runs if r.run_id == run_id_]
+        found = found or [r for r in runs if r.run_id.startswith(run_id_)]
         if len(found) != 1:
             rule = "no such run" if not found else "more than one run has this prefix"
             raise ScenarioError(self.spec.source, f"run {run_id_}", rule)
@@ -191,10 +192,14 @@ def load_sweep_file(path: str | Path) -> Sweep:
     return Sweep(spec, base, source)
 
 
-def run_id(params: dict[str, Any], repeat: int) -> str:
-    """A stable id (16 hex digits) of a run from its axis values and repeat number."""
-    text = json.dumps({"params": params, "repeat": repeat}, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+def run_id(point: int, repeat: int, points: int, repeats: int) -> str:
+    """The id of a run, to read and type: ``p003-r1`` is point 3 (from 0), repeat 1 (from 0),
+    zero-padded to the sweep's size (at least 3 digits for the point) so ids sort in run
+    order and none is a prefix of another. Ids are stable: a results folder holds one sweep
+    file only (``sweep.json``), so a point's index never changes under it."""
+    wide = max(3, len(str(max(points - 1, 0))))
+    deep = len(str(max(repeats - 1, 0)))
+    return f"p{point:0{wide}d}-r{repeat:0{deep}d}"
 
 
 def assign(data: dict[str, Any], path: str, value: Any, source: str) -> None:
