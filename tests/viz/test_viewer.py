@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from plotly.offline import get_plotlyjs
 
 import swarmnav as sn
 from swarmnav.results.result import SimulationResult
@@ -74,6 +75,16 @@ def _payload(page: str) -> dict:
     return json.loads(block.group(1))
 
 
+def _plotly_of(page: str) -> str:
+    """The plotly.js the page carries (gzip, base64 in #plotly-js), unpacked."""
+    import base64
+    import gzip
+
+    block = re.search(r'<script type="application/gzip;base64" id="plotly-js">(.*?)</script>', page)
+    assert block is not None
+    return gzip.decompress(base64.b64decode(block.group(1))).decode("utf-8")
+
+
 def _u16(b64: str) -> np.ndarray:
     import base64
 
@@ -88,11 +99,31 @@ def test_page_is_self_contained(result, tmp_path):
     assert sorted(tmp_path.iterdir()) == [path]  # written atomically, nothing left over
     page = path.read_text(encoding="utf-8")
     assert "<script src" not in page and "<link" not in page  # nothing fetched
-    assert "Plotly" in page and len(page) > 3_000_000  # plotly.js inlined
+    assert _plotly_of(page) == get_plotlyjs()  # plotly.js inlined, whole
     assert "__DATA__" not in page and "__VIEWER_JS__" not in page
     payload = _payload(page)
     assert payload["shown"] == list(range(result.scenario.n + 1))
     assert payload["frames"] == list(range(len(result.times)))
+
+
+TODAY_PAPER_PAGE = 5_306_736
+"""Bytes of the paper run's page before plotly.js was packed (measured at commit ef9ca8d)."""
+
+
+def test_the_paper_page_is_at_most_half_the_old_size():
+    page = viewer.viewer_html(sn.simulate(sn.load_scenario("paper")))
+    assert len(page.encode("utf-8")) <= TODAY_PAPER_PAGE // 2
+
+
+def test_opening_time_is_when_the_last_follower_selects(result):
+    last = np.nanmax(result.t_select[1:])
+    opening = viewer.opening_time(result)
+    assert opening in result.times and last <= opening < last + 0.1 + 1e-9  # frames every 0.1 s
+    payload = viewer.viewer_payload(result)
+    assert payload["opening_time"] == opening
+    assert payload["manoeuvres"] == [[20.0, "+z"], [50.0, "(-0.89, 0.45, 0)"]]
+    nobody = SimulationResult(**{**vars(result), "t_select": np.full_like(result.t_select, np.nan)})
+    assert viewer.opening_time(nobody) == result.times[-1]
 
 
 def test_embedded_positions_and_ratios(result):
@@ -277,3 +308,47 @@ def test_decimated_swarm_in_chromium(browser, tmp_path):
     assert (_pixels(page).sum(axis=2) < 720).mean() > 0.01
     assert problems == []
     page.close()
+
+
+def test_viewer_tells_the_story_in_chromium(browser, result, tmp_path):
+    path = viewer.write_viewer(result, tmp_path / "viewer.html")
+    page, problems = _open(browser, path)
+    state = "window.swarmViewer.state"
+    assert page.evaluate(f"{state}.t") == pytest.approx(viewer.opening_time(result))
+    assert page.evaluate("window.swarmViewer.series.time") == pytest.approx(
+        viewer.opening_time(result)
+    )
+    ticks = page.evaluate("[...document.querySelectorAll('#manoeuvres option')].map(o => o.value)")
+    assert [float(t) for t in ticks] == [20.0, 50.0]
+    data = "document.getElementById('plot')._fullData"
+    labels = page.evaluate(f"{data}.find(t => t.name === 'follower numbers')")
+    assert labels["mode"] == "text" and labels["text"][:3] == ["1", "2", "3"]
+
+    _redrawn(page, problems, lambda: page.locator("#time").fill("45"))
+    assert page.evaluate("location.hash") == "#t=45.00"
+    page.wait_for_function("window.swarmViewer.series.time === 45", timeout=10_000)
+
+    _redrawn(page, problems, lambda: page.evaluate("window.swarmViewer.select(3)"))
+    visible = page.evaluate(f"{data}.map(t => t.visible)")
+    assert visible[-4:] == [True, True, True, True]  # rho, rho', rho'', rho''' of follower 3
+    names = page.evaluate("document.getElementById('series').data.map(t => t.name)")
+    assert names[:3] == [
+        "r/\u03c1 (follower 3)",
+        "|u|/U<sub>L</sub> (follower 3)",
+        "|du/dt|/A (follower 3)",
+    ]
+    assert names[3:] == ["min distance [m]", "components"]
+    series = page.evaluate("document.getElementById('series').data[0].y")
+    expected = result.distance_ratio[:, 3]
+    got = np.array([np.nan if v is None else v for v in series])
+    np.testing.assert_allclose(got, expected, atol=2e-4, equal_nan=True)  # 16-bit quantised
+    legend = page.locator("#legend").inner_text()
+    assert "beyond the bound" in legend and "no target yet" in legend
+    page.close()
+
+    shared = browser.new_page()
+    shared.goto(path.resolve().as_uri() + "#t=12.5")
+    shared.wait_for_selector("body[data-ready='1']", state="attached", timeout=90_000)
+    assert shared.evaluate(f"{state}.t") == 12.5  # a shared moment opens where it was
+    shared.close()
+    assert problems == []

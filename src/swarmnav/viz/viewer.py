@@ -8,7 +8,15 @@ spheres ``rho`` (``sensing_radius``), ``rho'`` (``outer_radius``) and ``rho''``
 label with the follower's number, parameters and current indicators. Positions are
 interpolated linearly between recorded frames during playback.
 
-The page embeds plotly.js (from the ``plotly`` package) and the run's data (positions and
+The page opens at an informative moment: when the last follower selects its target (or at
+the time ``#t=SECONDS`` in its address, which the page keeps up to date so a moment can be
+shared). The slider and a panel of time series (the selected follower's ``r/rho``,
+``|u|/U_leader``, ``|du/dt|/A``, or their maxima over followers, and the swarm metrics) mark
+the leader's manoeuvres and the current time; followers are labelled with their numbers
+(up to :data:`LABEL_AGENTS`), and the selected follower shows its ``rho'''`` sphere too.
+
+The page embeds plotly.js (from the ``plotly`` package, gzip-compressed and base64-encoded,
+unpacked by the browser's ``DecompressionStream``) and the run's data (positions and
 indicators quantised to 16 bits, base64); it needs no network and no server. Large runs are
 decimated: at most :data:`MAX_AGENTS` agents are shown (evenly spread by number, with every
 shown follower's chain of targets up to the leader) and frames are thinned so that shown
@@ -18,6 +26,8 @@ agents x frames stays under :data:`MAX_AGENT_FRAMES`.
 from __future__ import annotations
 
 import base64
+import functools
+import gzip
 import html
 import json
 import os
@@ -32,6 +42,7 @@ from matplotlib.colors import to_hex
 from ..frames.metrics import DIRECT_MAX_AGENTS, METRIC_NAMES, result_metrics, stored_metrics
 from ..method.parameters import PARAMETER_NAMES
 from ..util.atomic import atomic_path
+from .marks import manoeuvres
 from .style import evenly, follower_colors
 
 if TYPE_CHECKING:  # annotations only: the result object is a layer above
@@ -51,6 +62,9 @@ TRAIL_POINTS = 40
 
 METRICS_MAX_AGENTS = DIRECT_MAX_AGENTS
 """Runs without stored metrics get them computed for the page only up to this many agents."""
+
+LABEL_AGENTS = 60
+"""Up to this many shown followers, each is labelled with its number in the 3D view."""
 
 PLAYBACK_SECONDS = 20.0
 """The default speed plays the whole run in about this many seconds."""
@@ -78,8 +92,6 @@ def viewer_html(
     max_agent_frames: int = MAX_AGENT_FRAMES,
 ) -> str:
     """The viewer page of ``result`` as one HTML string (see the module docstring)."""
-    from plotly.offline import get_plotlyjs
-
     payload = viewer_payload(result, max_agents=max_agents, max_agent_frames=max_agent_frames)
     data = json.dumps(payload, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
     assets = resources.files("swarmnav.viz") / "assets"
@@ -87,13 +99,33 @@ def viewer_html(
     title = html.escape(f"{result.scenario.source}: {result.scenario.n} followers")
     parts = {
         "__TITLE__": title,
-        "__PLOTLY__": get_plotlyjs(),
+        "__PLOTLY__": packed_plotly(),
         "__DATA__": data,
         "__VIEWER_JS__": (assets / "viewer.js").read_text(encoding="utf-8"),
     }
     for key in ("__TITLE__", "__DATA__", "__VIEWER_JS__", "__PLOTLY__"):  # plotly.js last
         template = template.replace(key, parts[key])
     return template
+
+
+@functools.cache
+def packed_plotly() -> str:
+    """plotly.js (from the ``plotly`` package), gzip-compressed (level 9, no timestamp, so the
+    page is reproducible) and base64-encoded: about 2 MB instead of 4.8."""
+    from plotly.offline import get_plotlyjs
+
+    packed = gzip.compress(get_plotlyjs().encode("utf-8"), compresslevel=9, mtime=0)
+    return base64.b64encode(packed).decode("ascii")
+
+
+def opening_time(result: SimulationResult) -> float:
+    """When the page opens (s): when the last follower that selects does so (the whole
+    target tree is then in place), else the end of the run; rounded up to a recorded frame."""
+    chosen = result.t_select[1:][np.isfinite(result.t_select[1:])]
+    if not chosen.size:
+        return float(result.times[-1])
+    k = int(np.searchsorted(result.times, chosen.max(), side="left"))
+    return float(result.times[min(k, len(result.times) - 1)])
 
 
 def shown_agents(targets: np.ndarray, max_agents: int) -> np.ndarray:
@@ -183,6 +215,9 @@ def viewer_payload(
         "aspect": _aspect(lo, hi),
         "default_speed": max(float(result.times[-1] - result.times[0]), 1e-9) / PLAYBACK_SECONDS,
         "note": _note(result, len(agents), len(frames)),
+        "opening_time": opening_time(result),
+        "manoeuvres": [[t, label] for t, label in manoeuvres(sc.leader, result.times[-1])],
+        "label_agents": LABEL_AGENTS,
     }
 
 

@@ -1,7 +1,18 @@
 // swarmnav viewer: playback glue around Plotly (scatter3d / mesh3d). Data come from the JSON
-// block #swarm-data written by swarmnav.viewer; agent 0 is the leader. No network access.
-(function () {
+// block #swarm-data written by swarmnav.viewer; agent 0 is the leader. No network access:
+// plotly.js itself is in the page, gzip-compressed (#plotly-js), unpacked here first.
+(async function () {
   "use strict";
+  async function loadPlotly() {
+    const packed = atob(document.getElementById("plotly-js").textContent.trim());
+    const bytes = new Uint8Array(packed.length);
+    for (let i = 0; i < packed.length; i++) bytes[i] = packed.charCodeAt(i);
+    const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
+    const script = document.createElement("script");
+    script.textContent = await new Response(stream).text();
+    document.head.appendChild(script); // an inline script runs at once
+  }
+  await loadPlotly();
   const D = JSON.parse(document.getElementById("swarm-data").textContent);
   const A = D.shown.length; // displayed agents (leader first)
   const F = D.times.length; // displayed frames
@@ -129,9 +140,10 @@
     }
     return { x, y, z, i: I, j: J, k: K };
   })();
-  const SPHERE_NAMES = ["\u03c1 (sensing)", "\u03c1' (outer)", "\u03c1'' (inner)"];
-  const SPHERE_COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c"];
-  const SPHERE_OPACITY = [0.10, 0.14, 0.20];
+  const SPHERE_NAMES = ["\u03c1 (sensing)", "\u03c1' (outer)", "\u03c1'' (inner)",
+                        "\u03c1\u0027\u0027\u0027 (closest to its target)"];
+  const SPHERE_COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd"];
+  const SPHERE_OPACITY = [0.10, 0.14, 0.20, 0.30];
 
   // ---- traces ----
   const markerSize = A <= 60 ? 7 : A <= 1500 ? 3.5 : 2;
@@ -157,8 +169,14 @@
       marker: { size: markerSize + 10, color: "rgba(0,0,0,0)",
                 line: { width: 3, color: "#d62728" } } },
   ];
+  const LABELS = A - 1 <= D.label_agents;
+  const LABEL_TRACE = traces.length;
+  traces.push({ type: "scatter3d", mode: "text", name: "follower numbers", x: [], y: [], z: [],
+                text: D.shown.slice(1).map(String), textposition: "top center",
+                textfont: { size: 10, color: "#333" }, hoverinfo: "skip", showlegend: false,
+                visible: LABELS });
   const SPHERE0 = traces.length;
-  for (let s = 0; s < 3; s++) {
+  for (let s = 0; s < 4; s++) {
     traces.push({ type: "mesh3d", name: SPHERE_NAMES[s], x: [], y: [], z: [],
                   i: SPHERE.i, j: SPHERE.j, k: SPHERE.k, color: SPHERE_COLORS[s],
                   opacity: SPHERE_OPACITY[s], hoverinfo: "skip", showlegend: true,
@@ -301,7 +319,8 @@
     const sel = s > 0 ? [pos[s * 3], pos[s * 3 + 1], pos[s * 3 + 2]] : null;
     Object.assign(traces[5], sel ? { x: [sel[0]], y: [sel[1]], z: [sel[2]] }
                                  : { x: [], y: [], z: [] });
-    for (let q = 0; q < 3; q++) {
+    if (LABELS) Object.assign(traces[LABEL_TRACE], { x: fx, y: fy, z: fz });
+    for (let q = 0; q < 4; q++) {
       const m = traces[SPHERE0 + q];
       if (sel && state.spheres) {
         const r = D.params[s][q];
@@ -315,6 +334,7 @@
     }
     if (state.follow) follow(pos);
     updateText(k, t, pos);
+    series.now(t);
     const prepared = performance.now();
     state.prepMs = prepared - started;
     return Plotly.react(plot, traces, layout, config).then(() => {
@@ -361,6 +381,115 @@
     info.innerHTML = h + "</table>";
   }
 
+  // ---- colour legend ----
+  function legend() {
+    const dot = (c, ring) => "<span class=swatch style='background:" + c +
+      (ring ? ";border:2px solid " + ring + ";background:none" : "") + "'></span>";
+    const rows = [];
+    if (state.indicator === "number") {
+      rows.push([dot(D.palette.colorscale[0][1]), "each follower in its figures' colour " +
+        "(by number)"]);
+    } else {
+      const name = INDICATOR_TITLES[state.indicator];
+      rows.push([dot(GRAY), "no target yet (resting)"]);
+      rows.push([dot(VIRIDIS[0]), name + " = 0"], [dot(VIRIDIS[2]), name + " = 0.5"]);
+      rows.push([dot(VIRIDIS[4]), name + " = 1, the bound"], [dot(RED), "beyond the bound"]);
+    }
+    rows.push([dot("black"), "the leader (diamond) and its path"]);
+    rows.push([dot("#7f7f7f"), "target links, follower to target"]);
+    rows.push([dot("#fff", "#d62728"), "the selected follower"]);
+    SPHERE_NAMES.forEach((n, q) => rows.push([dot(SPHERE_COLORS[q]), "sphere " + n]));
+    document.getElementById("legend").innerHTML = "<table>" +
+      rows.map(([a, b]) => "<tr><td>" + a + "</td><td>" + b + "</td></tr>").join("") +
+      "</table>";
+  }
+
+  // ---- time series panel, synced to the slider ----
+  const series = (function () {
+    const div = document.getElementById("series");
+    const times = D.times;
+    const NAMES = [["distance", "r/\u03c1"], ["speed", "|u|/U<sub>L</sub>"],
+                   ["accel", "|du/dt|/A"]];
+    function column(name, i) {
+      const out = new Array(F);
+      for (let k = 0; k < F; k++) {
+        if (i > 0) { const v = ratio(name, k, i); out[k] = Number.isFinite(v) ? v : null; }
+        else {
+          let top = -Infinity;
+          for (let j = 1; j < A; j++) { const v = ratio(name, k, j); if (v > top) top = v; }
+          out[k] = Number.isFinite(top) ? top : null;
+        }
+      }
+      return out;
+    }
+    const maxima = NAMES.map(([name]) => column(name, 0));
+    const m = D.metrics;
+    const traces = NAMES.map(([, label], q) => ({
+      type: "scatter", mode: "lines", x: times, y: maxima[q], name: label + " (max)",
+      line: { width: 1.3, color: ["#1f77b4", "#ff7f0e", "#2ca02c"][q] },
+      hovertemplate: label + " = %{y:.3f} at %{x:.1f} s<extra></extra>" }));
+    if (m) {
+      traces.push({ type: "scatter", mode: "lines", x: times, y: m.min_pair_distance,
+                    name: "min distance [m]", yaxis: "y2", line: { width: 1.2, color: "#555" },
+                    connectgaps: true,
+                    hovertemplate: "min distance %{y:.3f} m<extra></extra>" });
+      traces.push({ type: "scatter", mode: "lines", x: times, y: m.components,
+                    name: "components", yaxis: "y3", connectgaps: true,
+                    line: { width: 1.2, color: "#d62728",
+                    shape: "hv" }, hovertemplate: "%{y} components<extra></extra>" });
+    }
+    const shapes = D.manoeuvres.map(([t]) => ({ type: "line", x0: t, x1: t, yref: "paper",
+      y0: 0, y1: 1, line: { width: 1, dash: "dot", color: "#888" } }));
+    const annotations = D.manoeuvres.map(([t, label]) => ({ x: t, y: 1, yref: "paper",
+      text: label, showarrow: false, xanchor: "left", yanchor: "top",
+      font: { size: 9, color: "#555" } }));
+    const NOW = shapes.length;
+    shapes.push({ type: "line", x0: t0, x1: t0, yref: "paper", y0: 0, y1: 1,
+                  line: { width: 2, color: "#d62728" } });
+    const layout = {
+      margin: { l: 48, r: 48, t: 24, b: 30 }, showlegend: true,
+      legend: { orientation: "h", x: 0, y: 1.0, yanchor: "bottom", font: { size: 10 } },
+      xaxis: { range: [t0, tEnd], anchor: m ? "y2" : "y",
+               title: { text: "t [s]", standoff: 2 } },
+      yaxis: { domain: m ? [0.45, 1] : [0, 1], title: { text: "ratio", font: { size: 10 } },
+               rangemode: "tozero" },
+      yaxis2: { domain: [0, 0.33], title: { text: "[m]", font: { size: 10 } },
+                rangemode: "tozero" },
+      yaxis3: { overlaying: "y2", side: "right", rangemode: "tozero", dtick: 1,
+                title: { text: "comp.", font: { size: 10 } } },
+      shapes, annotations, uirevision: "keep",
+    };
+    let pending = null;
+    return {
+      draw() {
+        return Plotly.newPlot(div, traces, layout, { displaylogo: false, responsive: true,
+                                                     displayModeBar: false }).then(() => {
+          div.on("plotly_click", (ev) => { if (ev.points[0]) setTime(ev.points[0].x); });
+        });
+      },
+      follower(i) {
+        NAMES.forEach(([name, label], q) => {
+          traces[q].y = i > 0 ? column(name, i) : maxima[q];
+          traces[q].name = label + (i > 0 ? " (follower " + D.shown[i] + ")" : " (max)");
+        });
+        Plotly.react(div, traces, layout);
+      },
+      now(t) {
+        const line = layout.shapes[NOW];
+        if (line.x0 === t) return;
+        line.x0 = t; line.x1 = t;
+        if (pending === null) {
+          pending = requestAnimationFrame(() => {
+            pending = null;
+            Plotly.relayout(div, { ["shapes[" + NOW + "].x0"]: line.x0,
+                                   ["shapes[" + NOW + "].x1"]: line.x1 });
+          });
+        }
+      },
+      get time() { return layout.shapes[NOW].x0; },
+    };
+  })();
+
   // ---- controls ----
   const plot = document.getElementById("plot");
   const config = { displaylogo: false, responsive: true, scrollZoom: true };
@@ -373,10 +502,25 @@
     if (on && state.t >= tEnd) state.t = t0;
     playButton.textContent = on ? "Pause" : "Play";
     dirty = true; hoverDirty = true;
+    if (!on) shareTime(true);
   }
   function setTime(t) {
     state.t = Math.min(Math.max(t, t0), tEnd);
     dirty = true; hoverDirty = true;
+    shareTime(true);
+  }
+  // the current time in the page's address (#t=SECONDS), so a moment can be shared
+  let sharedAt = 0;
+  function shareTime(now) {
+    const wall = performance.now();
+    if (!now && wall - sharedAt < 1000) return;
+    sharedAt = wall;
+    history.replaceState(null, "", "#t=" + state.t.toFixed(2));
+  }
+  function addressTime() {
+    const m = /(?:^#|&)t=([0-9.eE+-]+)/.exec(location.hash);
+    const t = m ? parseFloat(m[1]) : NaN;
+    return Number.isFinite(t) ? t : null;
   }
   function select(i) {
     state.selected = i > 0 && i < A ? i : -1;
@@ -384,6 +528,7 @@
     if (state.selected <= 0) {
       info.textContent = "Click a follower (or type its number) to show its spheres and values.";
     }
+    series.follower(state.selected);
     dirty = true;
   }
 
@@ -393,7 +538,7 @@
   slider.addEventListener("input", () => setTime(parseFloat(slider.value)));
   speedSelect.addEventListener("change", () => { state.speed = parseFloat(speedSelect.value); });
   document.getElementById("indicator").addEventListener("change", (e) => {
-    state.indicator = e.target.value; dirty = true;
+    state.indicator = e.target.value; dirty = true; legend();
   });
   document.getElementById("trail").addEventListener("change", (e) => {
     state.trail = parseFloat(e.target.value); dirty = true;
@@ -423,6 +568,7 @@
       state.t += (now - last) / 1000 * state.speed;
       if (state.t >= tEnd) { state.t = tEnd; setPlaying(false); }
       dirty = true;
+      shareTime(false);
     }
     last = now;
     if (dirty && !busy) {
@@ -441,7 +587,17 @@
   }
 
   document.getElementById("note").textContent = D.note;
+  const marks = document.getElementById("manoeuvres");
+  for (const [t] of D.manoeuvres) {
+    const o = document.createElement("option");
+    o.value = String(t);
+    marks.appendChild(o);
+  }
+  const opening = addressTime();
+  state.t = Math.min(Math.max(opening === null ? D.opening_time : opening, t0), tEnd);
+  legend();
   wholeRun();
+  await series.draw();
   refresh(true).then(() => {
     plot.on("plotly_click", (ev) => {
       const pt = ev.points && ev.points[0];
@@ -453,5 +609,5 @@
     requestAnimationFrame(tick);
   });
 
-  window.swarmViewer = { state, layout, setTime, setPlaying, select, frameAt };
+  window.swarmViewer = { state, layout, setTime, setPlaying, select, frameAt, series };
 })();
