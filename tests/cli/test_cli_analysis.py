@@ -55,6 +55,14 @@ def test_plot_redraws_every_figure(run_dir, monkeypatch, capsys, fmt, magic):
     assert out.count("wrote ") == len(files)
 
 
+def test_plot_multiples(run_dir, monkeypatch, capsys):
+    code, out, _ = swarmnav(monkeypatch, capsys, "plot", run_dir, "--multiples", "4", "--dpi", "40")
+    assert code == 0
+    for name in ("distance_ratio", "speed_ratio", "accel_ratio"):
+        path = run_dir / f"multiples_{name}.png"
+        assert f"wrote {path}" in out and path.read_bytes()[:4] == b"\x89PNG"
+
+
 @pytest.mark.parametrize("fmt", ["csv", "parquet"])
 def test_export_agrees_with_the_trajectory(run_dir, monkeypatch, capsys, fmt):
     code, _, _ = swarmnav(monkeypatch, capsys, "export", run_dir, "--format", fmt)
@@ -112,6 +120,7 @@ def test_animate_size(run_dir, tmp_path, monkeypatch, capsys):
         (("view", "{empty}"), "trajectory"),
         (("plot", "{run}", "--format", "jpeg"), "--format must be one of png, svg, pdf"),
         (("plot", "{run}", "--dpi", "lots"), "--dpi must be a whole number"),
+        (("plot", "{run}", "--multiples", "0"), "--multiples must be from 1 to 100"),
         (("export", "{run}", "--format", "xlsx"), "--format must be one of csv, parquet, mcap"),
         (("export", "{run}", "--format", "csv", "--out", "{run}/a.mcap"), "does not match"),
         (("export", "{run}", "--format", "mcap", "--out", "{run}/a.parquet"), "does not match"),

@@ -362,3 +362,30 @@ def test_fig6_explains_the_rho3_line(result):
     panels = plots.plot_swarm_metrics(result).axes
     labels = [t.get_text() for t in panels[-1].get_legend().get_texts()]
     assert any("not any two agents" in label for label in labels)
+
+
+def test_small_multiples_show_the_followers_nearest_the_bound(crowd_result):
+    from swarmnav.viz.multiples import plot_small_multiples, worst_followers
+
+    fig = plot_small_multiples(crowd_result, "distance_ratio", count=5)
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(panels) == 5 and len(fig.axes) == 6  # a 3 x 2 grid, one left empty
+    ratios = crowd_result.distance_ratio
+    peaks = np.nanmax(np.where(np.isfinite(ratios[:, 1:]), ratios[:, 1:], -np.inf), axis=0)
+    expected = list(np.argsort(-peaks, kind="stable")[:5] + 1)
+    assert list(worst_followers(ratios, 5)) == expected
+    for ax, i in zip(panels, expected, strict=True):
+        assert ax.get_title().startswith(f"follower {i} (peak ")
+        (line, *_) = ax.get_lines()
+        np.testing.assert_array_equal(line.get_ydata(), ratios[:, i])
+        f = crowd_result.scenario.followers[i - 1]
+        lows = [ln.get_ydata()[0] for ln in ax.get_lines() if ln.get_linestyle() == ":"]
+        assert f.min_radius / f.sensing_radius in lows
+    assert peaks[expected[0] - 1] >= peaks[expected[-1] - 1]
+
+
+def test_worst_followers_by_hand():
+    from swarmnav.viz.multiples import worst_followers
+
+    values = np.array([[0.0, 0.2, np.nan, 0.9], [0.0, 0.5, np.nan, 0.1]])
+    assert worst_followers(values, 3).tolist() == [3, 1, 2]  # 0.9, 0.5, never

@@ -129,6 +129,15 @@ def plot(
     dpi: Annotated[
         str, typer.Option("--dpi", metavar="N", help="Resolution of png files (dots per inch).")
     ] = "150",
+    multiples: Annotated[
+        str | None,
+        typer.Option(
+            "--multiples",
+            metavar="N",
+            help="Also draw each indicator as small multiples: one panel for each of the N "
+            "followers nearest the bound (multiples_INDICATOR.FORMAT).",
+        ),
+    ] = None,
 ) -> None:
     """Redraw every figure of the run into RUN_DIR from its saved trajectory (no simulation)."""
     from ..viz.figures import FORMATS, write_figures
@@ -137,8 +146,16 @@ def plot(
     resolution = _number("--dpi", dpi, int)
     if not 10 <= resolution <= 1200:
         raise BadInput(f"--dpi must be from 10 to 1200 (got {resolution})")
+    count = None if multiples is None else _number("--multiples", multiples, int)
+    if count is not None and not 1 <= count <= 100:
+        raise BadInput(f"--multiples must be from 1 to 100 (got {count})")
     result = load_run_dir(run_dir)
-    for path in write_figures(result, run_dir, fmt=fmt, dpi=int(resolution)):
+    paths = write_figures(result, run_dir, fmt=fmt, dpi=int(resolution))
+    if count is not None:
+        from ..viz.multiples import write_small_multiples
+
+        paths += write_small_multiples(result, run_dir, fmt, int(resolution), int(count))
+    for path in paths:
         print(f"wrote {path}")
 
 

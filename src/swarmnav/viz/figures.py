@@ -168,10 +168,13 @@ def plot_trajectories(result: SimulationResult, ax: Axes | None = None) -> Figur
 
 
 def _ends_and_ticks(result: SimulationResult, ax: Axes, colors: list) -> None:
-    """End squares of every agent, and the leader's position at each manoeuvre, labelled."""
+    """End squares of the followers drawn as lines and of the leader, and the leader's position
+    at each manoeuvre, labelled."""
     p = result.positions
-    small = result.scenario.n > BAND_ABOVE
-    ax.scatter(*p[-1, 1:].T, c=colors, s=4 if small else 22, marker="s", depthshade=False)
+    drawn = drawn_followers(result.scenario.n)
+    ends = np.array(colors)[drawn - 1]
+    size = 22 if result.scenario.n <= BAND_ABOVE else 8
+    ax.scatter(*p[-1, drawn].T, c=ends, s=size, marker="s", depthshade=False)
     ax.scatter(*p[-1, 0], color="black", s=40, marker="s", depthshade=False)
     ax.scatter([], [], [], marker="s", color="gray", label="end")
     times = [t for t, _ in manoeuvres(result.scenario.leader, result.times[-1])]
@@ -326,7 +329,7 @@ def plot_swarm_metrics(result: SimulationResult, ax: Axes | None = None) -> Figu
         color="black",
         ls="--",
         lw=1.0,
-        label=rf"smallest $\rho'''$ = {smallest:g} m: it bounds a follower and its target,"
+        label=rf"smallest $\rho'''$ = {smallest:.3g} m: it bounds a follower and its target,"
         "\nnot any two agents (the method does not keep others apart)",
     )
     panels[-1].legend(loc="upper right", fontsize="small")
