@@ -27,7 +27,7 @@ from swarmnav.util.toml import dumps as to_toml
 
 TIMEOUT = 600  # the first run may compile the engine
 
-FIGURES = ("fig5a", "fig5b", "fig5c", "fig5d", "fig5e", "fig6")
+FIGURES = ("fig5a", "fig5b", "fig5c", "fig5d", "fig5e", "fig6", "fig7")
 FRAME_ARRAYS = ("positions", "velocities", "distances", "theta", "accel_peak_ratio")
 FOLLOWER_REPORT_KEYS = {
     "number",

@@ -134,7 +134,12 @@ def _writer(fmt: str, fps: int) -> FFMpegWriter | PillowWriter:
 class _Scene:
     """The figure and its artists; :meth:`draw` sets them for video frame ``k``."""
 
-    def __init__(self, result: SimulationResult, count: int, inches: tuple[float, float]) -> None:
+    def __init__(
+        self,
+        result: SimulationResult,
+        count: int,
+        inches: tuple[float, float] = (7.2, FRAME_HEIGHT),
+    ) -> None:
         self.result = result
         sc = result.scenario
         self.times = np.linspace(result.times[0], result.times[-1], count)
