@@ -151,3 +151,18 @@ def test_bad_input_is_one_line_and_exit_2(run_dir, tmp_path, monkeypatch, capsys
     assert message in err
     assert "Traceback" not in err and out == ""
     assert sorted(p.name for p in run_dir.iterdir()) == before  # nothing written
+
+
+def test_export_mcap_without_foxglove_is_one_line(run_dir, tmp_path, monkeypatch, capsys):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "foxglove" else real(name, *a)
+    )
+    target = tmp_path / "run.mcap"
+    code, out, err = swarmnav(monkeypatch, capsys, "export", run_dir, "--out", target)
+    assert code == 2 and out == "" and not target.exists()
+    assert err == (
+        "swarmnav: error: --format mcap needs the foxglove-sdk package (pip install foxglove-sdk)\n"
+    )

@@ -195,7 +195,7 @@ def export(
     if out is not None:
         _parent_folder("--out", out)
     if fmt == "mcap":
-        _export_mcap(load_run_dir(run_dir), path)
+        _export_mcap(run_dir, path)
     else:
         export_table(load_run_dir(run_dir), path, fmt)
     print(f"wrote {path}")
@@ -223,11 +223,13 @@ def export_format(fmt: str | None, out: Path | None, allowed: tuple[str, ...]) -
     return fmt
 
 
-def _export_mcap(result: SimulationResult, path: Path) -> None:
-    try:
-        from ..results.mcap_export import export_mcap
-    except ImportError:
-        raise BadInput(
-            "--format mcap needs the foxglove-sdk package (pip install foxglove-sdk)"
-        ) from None
-    export_mcap(result, path)
+def _export_mcap(run_dir: Path, path: Path) -> None:
+    """Write the run in ``run_dir`` to ``path`` as MCAP; :class:`BadInput` (before reading the
+    run) when the foxglove-sdk package is missing."""
+    from importlib.util import find_spec
+
+    if find_spec("foxglove") is None:
+        raise BadInput("--format mcap needs the foxglove-sdk package (pip install foxglove-sdk)")
+    from ..results.mcap_export import export_mcap
+
+    export_mcap(load_run_dir(run_dir), path)
