@@ -64,8 +64,11 @@ def view(
 ) -> None:
     """Write RUN_DIR/viewer.html: an interactive 3D viewer of the run (one file, offline).
 
-    Play/pause, time slider and speed; trails, target links, the spheres of a selected
-    follower, colour by an indicator, hover for each follower's parameters and indicators.
+    It opens when the last follower has selected its target, or at the time in its address
+    (viewer.html#t=45, kept up to date to share a moment). Play/pause, a time slider with the
+    leader's manoeuvres ticked, speed; trails, target links, numbered followers, the four
+    spheres of a selected follower, a time-series panel synced to the slider, colour by an
+    indicator with a legend, hover for each follower's parameters and indicators.
     """
     from ..viz.viewer import write_viewer
 
