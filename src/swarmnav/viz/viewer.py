@@ -101,9 +101,11 @@ def viewer_html(
         "__TITLE__": title,
         "__PLOTLY__": packed_plotly(),
         "__DATA__": data,
+        "__PARTS_JS__": (assets / "viewer_parts.js").read_text(encoding="utf-8"),
         "__VIEWER_JS__": (assets / "viewer.js").read_text(encoding="utf-8"),
     }
-    for key in ("__TITLE__", "__DATA__", "__VIEWER_JS__", "__PLOTLY__"):  # plotly.js last
+    keys = ("__TITLE__", "__DATA__", "__PARTS_JS__", "__VIEWER_JS__", "__PLOTLY__")
+    for key in keys:  # plotly.js last
         template = template.replace(key, parts[key])
     return template
 
