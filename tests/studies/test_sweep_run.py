@@ -117,7 +117,8 @@ def test_rows_agree_with_swarmnav_run_of_the_exported_point(small, tmp_path):
     path, frame = small
     row = frame.iloc[-1]  # speed factor 1.6: outside the guarantees
     scenario_file = tmp_path / "point.toml"
-    export = [*COMMAND, "sweep-point", str(path), row["run_id"][:8], "--out", str(scenario_file)]
+    assert row["run_id"] == "p003-r1"
+    export = [*COMMAND, "sweep-point", str(path), row["run_id"], "--out", str(scenario_file)]
     subprocess.run(export, check=True, env=ENV, timeout=300)
     done = subprocess.run(
         [*COMMAND, "run", str(scenario_file), "--out", str(tmp_path / "run"), "--quiet"],
@@ -154,8 +155,20 @@ def test_a_failed_run_is_recorded_and_does_not_stop_the_sweep(tmp_path):
     assert len(frame) == 16 and len(failed) == 4
     assert (failed["followers.1.min_radius"] == 3.5).all()
     assert (failed["followers.1.inner_radius"] == 3.0).all()
-    rule = r"follower 1: min_radius: must be smaller than inner_radius \(3.5 >= 3\)"
-    assert failed["error"].str.contains(rule).all()
+    rule = "follower 1: min_radius: must be smaller than inner_radius (3.5 >= 3)"
+    assert failed["error"].str.contains(rule, regex=False).all()
+    # listed at the end by run id: points 3 and 7 (the last axis varies fastest), 2 repeats
+    ids = ["p003-r0", "p003-r1", "p007-r0", "p007-r1"]
+    listed = done.stdout.splitlines()
+    start = listed.index(
+        "4 failed run(s) (replay one with swarmnav sweep-point SWEEP_FILE RUN_ID):"
+    )
+    lines = listed[start + 1 : start + 5]
+    assert [line.split(":")[0].strip() for line in lines] == ids
+    assert all(rule in line for line in lines)
+    assert sorted(failed["run_id"].tolist()) == ids
+    assert not (tmp_path / "out" / ".lock").exists()  # no lock left behind
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["runs", "sweep.json"]
     assert frame.loc[frame["status"] == "done", "connected_always"].notna().all()
     state = run_sweep(path, tmp_path / "out", workers=1)
     assert state.done == 0  # failed runs are recorded, not retried...

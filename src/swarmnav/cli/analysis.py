@@ -14,10 +14,13 @@ from typing import Annotated
 import typer
 
 from ..results.result import SimulationResult
-from .app import BadInput, app
+from .app import FLAG, BadInput, app
 
 RunArgument = Annotated[
-    Path, typer.Argument(help="Run folder written by `swarmnav run`.", show_default=False)
+    Path,
+    typer.Argument(
+        metavar="RUN_DIR", help="Run folder written by `swarmnav run`.", show_default=False
+    ),
 ]
 
 
@@ -64,13 +67,16 @@ def _parent_folder(option: str, path: Path) -> None:
 def view(
     run_dir: RunArgument,
     open_page: Annotated[
-        bool, typer.Option("--open", help="Open the page in the default browser.")
+        bool, typer.Option("--open", **FLAG, help="Open the page in the default browser.")
     ] = False,
 ) -> None:
     """Write RUN_DIR/viewer.html: an interactive 3D viewer of the run (one file, offline).
 
-    Play/pause, time slider and speed; trails, target links, the spheres of a selected
-    follower, colour by an indicator, hover for each follower's parameters and indicators.
+    It opens when the last follower has selected its target, or at the time in its address
+    (viewer.html#t=45, kept up to date to share a moment). Play/pause, a time slider with the
+    leader's manoeuvres ticked, speed; trails, target links, numbered followers, the four
+    spheres of a selected follower, a time-series panel synced to the slider, colour by an
+    indicator with a legend, hover for each follower's parameters and indicators.
     """
     from ..viz.viewer import MAX_AGENT_FRAMES, MAX_AGENTS, write_viewer
 
@@ -86,35 +92,65 @@ def view(
 @app.command()
 def animate(
     run_dir: RunArgument,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Video file: .mp4 or .gif.")],
-    fps: Annotated[str, typer.Option("--fps", help="Frames per second (1-120).")] = "20",
+    out: Annotated[
+        Path, typer.Option("--out", "-o", metavar="FILE", help="Video file: .mp4 or .gif.")
+    ],
+    fps: Annotated[
+        str, typer.Option("--fps", metavar="N", help="Frames per second (1-120).")
+    ] = "20",
     duration: Annotated[
-        str, typer.Option("--duration", help="Video length in seconds (the whole run plays).")
+        str,
+        typer.Option(
+            "--duration", metavar="S", help="Video length in seconds (the whole run plays)."
+        ),
     ] = "10",
+    size: Annotated[
+        str | None,
+        typer.Option(
+            "--size",
+            metavar="WxH",
+            help="Frame size in pixels, e.g. 1280x720 (default 720x540 MP4, 432x324 GIF); "
+            "text scales with the height.",
+        ),
+    ] = None,
 ) -> None:
     """Write a 3D animation of the run (MP4 or GIF by the suffix of OUT).
 
     Trails, target links, the leader highlighted; the camera keeps the swarm in view.
     """
-    from ..viz.animation import check_options, write_animation
+    from ..viz.animation import check_options, parse_size, write_animation
 
     rate = _number("--fps", fps, int)
     seconds = _number("--duration", duration, float)
     try:
-        check_options(out, rate, seconds)
+        fmt = check_options(out, rate, seconds)
+        pixels = None if size is None else parse_size(size, fmt)
     except ValueError as error:
         raise BadInput(str(error)) from None
     _parent_folder("--out", out)
     result = load_run_dir(run_dir)
-    path = write_animation(result, out, fps=int(rate), duration=float(seconds))
+    path = write_animation(result, out, fps=int(rate), duration=float(seconds), size=pixels)
     print(f"wrote {path}")
 
 
 @app.command()
 def plot(
     run_dir: RunArgument,
-    fmt: Annotated[str, typer.Option("--format", "-f", help="png, svg or pdf.")] = "png",
-    dpi: Annotated[str, typer.Option("--dpi", help="Resolution of png files.")] = "150",
+    fmt: Annotated[
+        str, typer.Option("--format", "-f", metavar="png|svg|pdf", help="Figure file format.")
+    ] = "png",
+    dpi: Annotated[
+        str, typer.Option("--dpi", metavar="N", help="Resolution of png files (dots per inch).")
+    ] = "150",
+    multiples: Annotated[
+        str | None,
+        typer.Option(
+            "--multiples",
+            metavar="N",
+            help="Also draw each indicator as small multiples: one panel for each of the N "
+            "followers nearest the bound (multiples_INDICATOR.FORMAT).",
+        ),
+    ] = None,
 ) -> None:
     """Redraw every figure of the run into RUN_DIR from its saved trajectory (no simulation)."""
     from ..results.run_files import PLOT_MAX_FRAMES, thinned
@@ -125,9 +161,16 @@ def plot(
     resolution = _number("--dpi", dpi, int)
     if not 10 <= resolution <= 1200:
         raise BadInput(f"--dpi must be from 10 to 1200 (got {resolution})")
+    count = None if multiples is None else _number("--multiples", multiples, int)
+    if count is not None and not 1 <= count <= 100:
+        raise BadInput(f"--multiples must be from 1 to 100 (got {count})")
     result = thinned(load_run_dir(run_dir), PLOT_MAX_FRAMES)
     with staged_files(run_dir) as staging:  # all the figures replaced at once, or none
         written = write_figures(result, staging, fmt=fmt, dpi=int(resolution))
+        if count is not None:
+            from ..viz.multiples import write_small_multiples
+
+            written += write_small_multiples(result, staging, fmt, int(resolution), int(count))
     for path in written:
         print(f"wrote {run_dir / path.name}")
 
@@ -135,23 +178,74 @@ def plot(
 @app.command()
 def export(
     run_dir: RunArgument,
-    fmt: Annotated[str, typer.Option("--format", "-f", help="csv or parquet.")] = "csv",
+    fmt: Annotated[
+        str | None,
+        typer.Option(
+            "--format",
+            "-f",
+            metavar="csv|parquet|mcap",
+            help="File format (default: from the suffix of --out, else csv).",
+            show_default=False,
+        ),
+    ] = None,
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="File to write (default RUN_DIR/frames.<format>)."),
+        typer.Option(
+            "--out", "-o", metavar="FILE", help="File to write (default RUN_DIR/frames.FORMAT)."
+        ),
     ] = None,
 ) -> None:
-    """Write the run as a table: one row per agent per recorded frame.
+    """Write the run as a table (csv, parquet) or as an MCAP file for Foxglove (mcap).
 
-    Columns: frame, time, agent, x, y, z, vx, vy, vz, target, distance, distance_ratio,
-    speed_ratio, accel_ratio, theta (SI units, angles in rad; see swarmnav.results.tables).
+    Table: one row per agent per recorded frame; columns frame, time, agent, x, y, z, vx, vy,
+    vz, target, distance, distance_ratio, speed_ratio, accel_ratio, theta (SI units, angles in
+    rad; see swarmnav.results.tables). MCAP: the agents as spheres coloured by status and the
+    target links (/swarm/scene, foxglove.SceneUpdate), each follower's indicators
+    (/followers/indicators) and the swarm metrics (/swarm/metrics), one message per recorded
+    frame at its time (see swarmnav.results.mcap_export).
     """
     from ..results.tables import EXPORT_FORMATS, export_table
 
-    fmt = _choice("--format", fmt, EXPORT_FORMATS)
+    fmt = export_format(fmt, out, (*EXPORT_FORMATS, "mcap"))
     path = out if out is not None else run_dir / f"frames.{fmt}"
     if out is not None:
         _parent_folder("--out", out)
-    result = load_run_dir(run_dir)
-    export_table(result, path, fmt)
+    if fmt == "mcap":
+        _export_mcap(run_dir, path)
+    else:
+        export_table(load_run_dir(run_dir), path, fmt)
     print(f"wrote {path}")
+
+
+SUFFIX_FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet", ".mcap": "mcap"}
+"""Suffixes of ``--out`` that name an export format."""
+
+
+def export_format(fmt: str | None, out: Path | None, allowed: tuple[str, ...]) -> str:
+    """The export format: ``--format`` when given, else the one ``--out``'s suffix names, else
+    csv; :class:`BadInput` when the two disagree or ``--out``'s suffix names none."""
+    named = SUFFIX_FORMATS.get(out.suffix.lower()) if out is not None else None
+    if fmt is None:
+        if out is not None and named is None:
+            raise BadInput(
+                f"--out {out}: cannot tell the format from the suffix {out.suffix or '(none)'!r}"
+                f"; give --format {'|'.join(allowed)} or end the name in "
+                + ", ".join(SUFFIX_FORMATS)
+            )
+        return named or "csv"
+    fmt = _choice("--format", fmt, allowed)
+    if named is not None and named != fmt:
+        raise BadInput(f"--format {fmt} does not match --out {out} (a {named} file name)")
+    return fmt
+
+
+def _export_mcap(run_dir: Path, path: Path) -> None:
+    """Write the run in ``run_dir`` to ``path`` as MCAP; :class:`BadInput` (before reading the
+    run) when the foxglove-sdk package is missing."""
+    from importlib.util import find_spec
+
+    if find_spec("foxglove") is None:
+        raise BadInput("--format mcap needs the foxglove-sdk package (pip install foxglove-sdk)")
+    from ..results.mcap_export import export_mcap
+
+    export_mcap(load_run_dir(run_dir), path)

@@ -48,7 +48,7 @@ def _run(args: list[str]) -> object:
     usage_error = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
     command = typer.main.get_command(app)
     try:  # not ``app()``: it would turn an interrupt into a silent exit status
-        with command.make_context("swarmnav", args) as context:
+        with command.make_context("swarmnav", args or ["--help"]) as context:
             return command.invoke(context)
     except typer.Exit as done:
         return done.exit_code

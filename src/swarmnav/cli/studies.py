@@ -21,25 +21,32 @@ from .app import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_TERMINATED,
+    FLAG,
     BadInput,
     ProgressBar,
     app,
 )
 
-SweepArgument = Annotated[Path, typer.Argument(help="Sweep TOML file.", show_default=False)]
+SweepArgument = Annotated[
+    Path, typer.Argument(metavar="SWEEP_FILE", help="Sweep TOML file.", show_default=False)
+]
 
 
 @app.command()
 def sweep(
     sweep_file: SweepArgument,
     out: Annotated[
-        Path, typer.Option("--out", "-o", help="Results folder (created; reused to resume).")
+        Path,
+        typer.Option(
+            "--out", "-o", metavar="DIR", help="Results folder (created; reused to resume)."
+        ),
     ],
     workers: Annotated[
         int | None,
         typer.Option(
             "--workers",
             "-w",
+            metavar="N",
             min=1,
             help="Local processes (default: every core); ignored with --scheduler.",
         ),
@@ -47,28 +54,36 @@ def sweep(
     scheduler: Annotated[
         str | None,
         typer.Option(
-            "--scheduler", help="Dask scheduler address (tcp://HOST:8786): run on that cluster."
+            "--scheduler",
+            metavar="ADDRESS",
+            help="Dask scheduler address (tcp://HOST:8786): run on that cluster.",
         ),
     ] = None,
     batch: Annotated[
         int | None,
-        typer.Option("--batch", min=1, help="Runs per task (default: about 1 s of work)."),
+        typer.Option(
+            "--batch", min=1, metavar="N", help="Runs per task (default: about 1 s of work)."
+        ),
     ] = None,
     retry_failed: Annotated[
-        bool, typer.Option("--retry-failed", help="Run the failed runs again.")
+        bool, typer.Option("--retry-failed", **FLAG, help="Run the failed runs again.")
     ] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", **FLAG, help="Print nothing.")] = False,
     max_runs: Annotated[
         int | None,
         typer.Option(
-            "--max-runs", min=1, help="Refuse sweeps of more runs than this (default 1,000,000)."
+            "--max-runs",
+            min=1,
+            metavar="N",
+            help="Refuse sweeps of more runs than this (default 1,000,000).",
         ),
     ] = None,
 ) -> None:
-    """Run SWEEP_FILE: one row per run appended to OUT/results.parquet as runs finish.
+    """Run SWEEP_FILE: one row per run appended to OUT/runs/ (Parquet parts) as runs finish.
 
     Running the same command again skips the runs already recorded and finishes the rest. A
-    run that fails is recorded with its message and does not stop the sweep. Exit status 0
+    run that fails is recorded with its message and does not stop the sweep; the failed runs
+    are listed at the end with their run ids (p003-r1: point 3, repeat 1). Exit status 0
     when every run is recorded and none failed, 1 when some failed, 2 on bad input, 130 when
     interrupted (finished runs are kept).
     """
@@ -99,12 +114,32 @@ def sweep(
     finally:
         show.stop()
     if not quiet:
-        print(f"{spec.spec.name}: {show.line()}; results in {out}/results.parquet")
+        _print_failures(out)
+        print(f"{spec.spec.name}: {show.line()}; results in {out} (swarmnav summarize {out})")
     raise typer.Exit(EXIT_BROKEN if state.failed else EXIT_OK)
 
 
 MAX_WORKERS_PER_CORE = 4
 """``--workers`` may ask for up to this many processes per core."""
+
+
+FAILURES_SHOWN = 20
+"""Failed runs listed at the end of a sweep (all are in the results)."""
+
+
+def _print_failures(out: Path) -> None:
+    """List the failed runs recorded in ``out``: run id and message, one line each."""
+    from ..studies.store import load_sweep
+
+    frame = load_sweep(out)
+    failed = frame[frame["status"] == "failed"]
+    if failed.empty:
+        return
+    print(f"{len(failed)} failed run(s) (replay one with swarmnav sweep-point SWEEP_FILE RUN_ID):")
+    for run, error in zip(failed["run_id"][:FAILURES_SHOWN], failed["error"], strict=False):
+        print(f"  {run}: {' '.join(str(error).split())}")
+    if len(failed) > FAILURES_SHOWN:
+        print(f"  ... and {len(failed) - FAILURES_SHOWN} more (swarmnav.load_sweep({str(out)!r}))")
 
 
 class _Display:
@@ -142,8 +177,10 @@ class _Display:
 
 @app.command()
 def summarize(
-    folder: Annotated[Path, typer.Argument(help="Results folder of a sweep.")],
-    plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figures.")] = True,
+    folder: Annotated[Path, typer.Argument(metavar="DIR", help="Results folder of a sweep.")],
+    plots: Annotated[
+        bool, typer.Option("--plots/--no-plots", **FLAG, help="Write the figures.")
+    ] = True,
 ) -> None:
     """Summarise a sweep: a table and a figure per swept parameter.
 
@@ -170,8 +207,8 @@ _COLUMNS = {
     "distance_max_ratio": "r/rho",
     "speed_max_ratio": "u/U_L",
     "acceleration_max_ratio": "du/A",
-    "min_agent_distance": "min d",
-    "extent_mean": "extent",
+    "min_agent_distance": "min d [m]",
+    "extent_mean": "extent [m]",
 }
 _LEGEND = (
     "kept: share of runs that stayed leader semi-connected, with its 95 % Wilson interval; "
@@ -216,9 +253,15 @@ def _fmt(value: Any) -> str:
 @app.command("sweep-point")
 def sweep_point(
     sweep_file: SweepArgument,
-    run: Annotated[str, typer.Argument(help="Run id (or a unique prefix), as in results.")],
+    run: Annotated[
+        str,
+        typer.Argument(metavar="RUN_ID", help="Run id (or a unique prefix), as in the results."),
+    ],
     out: Annotated[
-        Path | None, typer.Option("--out", "-o", help="Scenario file to write (default: stdout).")
+        Path | None,
+        typer.Option(
+            "--out", "-o", metavar="FILE", help="Scenario file to write (default: stdout)."
+        ),
     ] = None,
 ) -> None:
     """Write the scenario file of one run of SWEEP_FILE (replay it with swarmnav run).

@@ -1,7 +1,18 @@
 // swarmnav viewer: playback glue around Plotly (scatter3d / mesh3d). Data come from the JSON
-// block #swarm-data written by swarmnav.viewer; agent 0 is the leader. No network access.
-(function () {
+// block #swarm-data written by swarmnav.viewer; agent 0 is the leader. No network access:
+// plotly.js itself is in the page, gzip-compressed (#plotly-js), unpacked here first.
+(async function () {
   "use strict";
+  async function loadPlotly() {
+    const packed = atob(document.getElementById("plotly-js").textContent.trim());
+    const bytes = new Uint8Array(packed.length);
+    for (let i = 0; i < packed.length; i++) bytes[i] = packed.charCodeAt(i);
+    const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
+    const script = document.createElement("script");
+    script.textContent = await new Response(stream).text();
+    document.head.appendChild(script); // an inline script runs at once
+  }
+  await loadPlotly();
   const D = JSON.parse(document.getElementById("swarm-data").textContent);
   const A = D.shown.length; // displayed agents (leader first)
   const F = D.times.length; // displayed frames
@@ -110,28 +121,11 @@
     return ts !== null && ts <= t ? D.target[i] : -1;
   }
 
-  // ---- unit sphere for mesh3d ----
-  const SPHERE = (function () {
-    const nLat = 12, nLon = 24, x = [], y = [], z = [], I = [], J = [], K = [];
-    for (let a = 0; a <= nLat; a++) {
-      const th = Math.PI * a / nLat;
-      for (let b = 0; b < nLon; b++) {
-        const ph = 2 * Math.PI * b / nLon;
-        x.push(Math.sin(th) * Math.cos(ph)); y.push(Math.sin(th) * Math.sin(ph));
-        z.push(Math.cos(th));
-      }
-    }
-    for (let a = 0; a < nLat; a++) {
-      for (let b = 0; b < nLon; b++) {
-        const p = a * nLon + b, q = a * nLon + (b + 1) % nLon;
-        I.push(p, q); J.push(p + nLon, p + nLon); K.push(q, q + nLon);
-      }
-    }
-    return { x, y, z, i: I, j: J, k: K };
-  })();
-  const SPHERE_NAMES = ["\u03c1 (sensing)", "\u03c1' (outer)", "\u03c1'' (inner)"];
-  const SPHERE_COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c"];
-  const SPHERE_OPACITY = [0.10, 0.14, 0.20];
+  const SPHERE = window.swarmParts.sphere(); // a unit sphere for mesh3d
+  const SPHERE_NAMES = ["\u03c1 (sensing)", "\u03c1' (outer)", "\u03c1'' (inner)",
+                        "\u03c1\u0027\u0027\u0027 (closest to its target)"];
+  const SPHERE_COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd"];
+  const SPHERE_OPACITY = [0.10, 0.14, 0.20, 0.30];
 
   // ---- traces ----
   const markerSize = A <= 60 ? 7 : A <= 1500 ? 3.5 : 2;
@@ -157,8 +151,14 @@
       marker: { size: markerSize + 10, color: "rgba(0,0,0,0)",
                 line: { width: 3, color: "#d62728" } } },
   ];
+  const LABELS = A - 1 <= D.label_agents;
+  const LABEL_TRACE = traces.length;
+  traces.push({ type: "scatter3d", mode: "text", name: "follower numbers", x: [], y: [], z: [],
+                text: D.shown.slice(1).map(String), textposition: "top center",
+                textfont: { size: 10, color: "#333" }, hoverinfo: "skip", showlegend: false,
+                visible: LABELS });
   const SPHERE0 = traces.length;
-  for (let s = 0; s < 3; s++) {
+  for (let s = 0; s < 4; s++) {
     traces.push({ type: "mesh3d", name: SPHERE_NAMES[s], x: [], y: [], z: [],
                   i: SPHERE.i, j: SPHERE.j, k: SPHERE.k, color: SPHERE_COLORS[s],
                   opacity: SPHERE_OPACITY[s], hoverinfo: "skip", showlegend: true,
@@ -301,7 +301,8 @@
     const sel = s > 0 ? [pos[s * 3], pos[s * 3 + 1], pos[s * 3 + 2]] : null;
     Object.assign(traces[5], sel ? { x: [sel[0]], y: [sel[1]], z: [sel[2]] }
                                  : { x: [], y: [], z: [] });
-    for (let q = 0; q < 3; q++) {
+    if (LABELS) Object.assign(traces[LABEL_TRACE], { x: fx, y: fy, z: fz });
+    for (let q = 0; q < 4; q++) {
       const m = traces[SPHERE0 + q];
       if (sel && state.spheres) {
         const r = D.params[s][q];
@@ -315,6 +316,7 @@
     }
     if (state.follow) follow(pos);
     updateText(k, t, pos);
+    series.now(t);
     const prepared = performance.now();
     state.prepMs = prepared - started;
     return Plotly.react(plot, traces, layout, config).then(() => {
@@ -361,6 +363,13 @@
     info.innerHTML = h + "</table>";
   }
 
+  // ---- the colour legend and the time-series panel (viewer_parts.js) ----
+  const panels = window.swarmParts.panels({ D, F, A, ratio, t0, tEnd, GRAY, RED, VIRIDIS,
+                                      INDICATOR_TITLES, SPHERE_NAMES, SPHERE_COLORS,
+                                      setTime: (t) => setTime(t) });
+  const series = panels.series;
+  function legend() { panels.legend(state.indicator); }
+
   // ---- controls ----
   const plot = document.getElementById("plot");
   const config = { displaylogo: false, responsive: true, scrollZoom: true };
@@ -373,10 +382,25 @@
     if (on && state.t >= tEnd) state.t = t0;
     playButton.textContent = on ? "Pause" : "Play";
     dirty = true; hoverDirty = true;
+    if (!on) shareTime(true);
   }
   function setTime(t) {
     state.t = Math.min(Math.max(t, t0), tEnd);
     dirty = true; hoverDirty = true;
+    shareTime(true);
+  }
+  // the current time in the page's address (#t=SECONDS), so a moment can be shared
+  let sharedAt = 0;
+  function shareTime(now) {
+    const wall = performance.now();
+    if (!now && wall - sharedAt < 1000) return;
+    sharedAt = wall;
+    history.replaceState(null, "", "#t=" + state.t.toFixed(2));
+  }
+  function addressTime() {
+    const m = /(?:^#|&)t=([0-9.eE+-]+)/.exec(location.hash);
+    const t = m ? parseFloat(m[1]) : NaN;
+    return Number.isFinite(t) ? t : null;
   }
   function select(i) {
     state.selected = i > 0 && i < A ? i : -1;
@@ -384,6 +408,7 @@
     if (state.selected <= 0) {
       info.textContent = "Click a follower (or type its number) to show its spheres and values.";
     }
+    series.follower(state.selected);
     dirty = true;
   }
 
@@ -393,7 +418,7 @@
   slider.addEventListener("input", () => setTime(parseFloat(slider.value)));
   speedSelect.addEventListener("change", () => { state.speed = parseFloat(speedSelect.value); });
   document.getElementById("indicator").addEventListener("change", (e) => {
-    state.indicator = e.target.value; dirty = true;
+    state.indicator = e.target.value; dirty = true; legend();
   });
   document.getElementById("trail").addEventListener("change", (e) => {
     state.trail = parseFloat(e.target.value); dirty = true;
@@ -423,6 +448,7 @@
       state.t += (now - last) / 1000 * state.speed;
       if (state.t >= tEnd) { state.t = tEnd; setPlaying(false); }
       dirty = true;
+      shareTime(false);
     }
     last = now;
     if (dirty && !busy) {
@@ -441,7 +467,17 @@
   }
 
   document.getElementById("note").textContent = D.note;
+  const marks = document.getElementById("manoeuvres");
+  for (const [t] of D.manoeuvres) {
+    const o = document.createElement("option");
+    o.value = String(t);
+    marks.appendChild(o);
+  }
+  const opening = addressTime();
+  state.t = Math.min(Math.max(opening === null ? D.opening_time : opening, t0), tEnd);
+  legend();
   wholeRun();
+  await series.draw();
   refresh(true).then(() => {
     plot.on("plotly_click", (ev) => {
       const pt = ev.points && ev.points[0];
@@ -453,5 +489,5 @@
     requestAnimationFrame(tick);
   });
 
-  window.swarmViewer = { state, layout, setTime, setPlaying, select, frameAt };
+  window.swarmViewer = { state, layout, setTime, setPlaying, select, frameAt, series };
 })();
