@@ -216,3 +216,15 @@ def test_the_entry_point_starts_light() -> None:
 
 if not hasattr(os, "fork"):  # pragma: no cover
     pytestmark = pytest.mark.skip("needs POSIX signals")
+
+
+def test_what_a_killed_run_left_is_removed_by_the_next(tmp_path: Path) -> None:
+    quick = scenario(tmp_path / "quick.toml", [table_1_row(1)], 2.0)
+    left = [tmp_path / ".out.swarmnav-k1ll3d.partial", tmp_path / ".out.4242.old"]
+    kept = [tmp_path / ".out.b.swarmnav-other.partial", tmp_path / ".outer.4242.old"]
+    for folder in left + kept:
+        folder.mkdir()
+        (folder / "trajectory.h5").write_bytes(b"\0" * 1000)
+    done = run_cli("run", quick, "--out", "out", "--quiet", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert [p.exists() for p in left + kept] == [False, False, True, True]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import signal
 import tempfile
@@ -63,7 +64,10 @@ def staged_run(out: Path, force: bool = False, option: str = "--out") -> Iterato
         raise RunError(f"{option} {out}", f"{who} is writing this folder (wait for it)") from None
     try:
         check_out(out, force, option)  # again, now that no one else can change it
-        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
+        _remove_leftovers(out)
+        staging = Path(
+            tempfile.mkdtemp(prefix=f".{out.name}.swarmnav-", suffix=".partial", dir=out.parent)
+        )
         try:
             umask = os.umask(0)
             os.umask(umask)
@@ -103,6 +107,16 @@ def _signals_held() -> Iterator[None]:
         yield
     finally:
         mask(signal.SIG_SETMASK, previous)
+
+
+def _remove_leftovers(out: Path) -> None:
+    """Remove what a killed run into ``out`` left beside it (its staging folder, or the earlier
+    run it was swapping out); only under the lock, when no other process can be writing."""
+    name = re.escape(out.name)
+    leftover = re.compile(rf"\.{name}\.(swarmnav-[a-z0-9_]+\.partial|\d+\.old)")
+    for path in out.parent.iterdir():
+        if leftover.fullmatch(path.name) and path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path, ignore_errors=True)
 
 
 def _swap(staging: Path, out: Path) -> None:
