@@ -5,12 +5,13 @@
 For each size, two swarms (``swarmnav.random_followers``, placed by ``generate_placement``):
 ``random`` (default ranges: the mutual sensing graph may be split, and ``lambda_2`` is then 0
 without solving) and ``connected`` (one sensing radius for all, so the mutual graph is the
-directed one: connected, the expensive case). Each runs from rest (the selection wave) and,
-at the largest size, also in steady state (every follower already following the agent it was
+directed one: connected, the expensive case). Each runs from rest (the selection wave) or
+(``--starts steady``) in steady state (every follower already following the agent it was
 placed next to, the loop at its fastest: the metrics' worst case). ``dt = 0.01 s``, the default
 ``record_every`` (100) and metrics period. Runs with and without metrics alternate; medians of
 wall time and of this process's CPU time (all threads) are reported, with the load average,
-because the machine may be shared (on a loaded machine the CPU time is the steadier figure).
+because the machine may be shared. On a loaded machine the steadiest figure is the last: the
+wall time spent inside the metrics over the rest of the same run (median over runs).
 Prints a table and writes benchmarks/results/metrics.json.
 """
 
@@ -28,7 +29,21 @@ import numba
 import numpy as np
 
 import swarmnav as sn
+from swarmnav.engine import driver
 from swarmnav.method.placement import placement_tree
+
+_inside = [0.0]  # wall time (s) spent evaluating the metrics in the current run
+
+
+def _timed_chunk_metrics(*args, _evaluate=driver.chunk_metrics, **kwargs):
+    start = time.perf_counter()
+    try:
+        return _evaluate(*args, **kwargs)
+    finally:
+        _inside[0] += time.perf_counter() - start
+
+
+driver.chunk_metrics = _timed_chunk_metrics  # the share of each run spent in the metrics
 
 DURATION = {1000: 200.0, 10_000: 60.0, 100_000: 40.0}
 """Simulated seconds per size (others: 40 s)."""
@@ -59,6 +74,7 @@ def measure(n: int, connected: bool, steady: bool, repeats: int) -> dict:
     sn.simulate(sc.with_changes(duration=2 * sc.dt))  # compiled code loaded
     walls: dict[str, list[float]] = {"default": [], "off": []}
     cpus: dict[str, list[float]] = {"default": [], "off": []}
+    shares: list[float] = []
     for _ in range(repeats):
         wall, cpu = timed(lambda: sn.simulate(off, targets=targets))
         walls["off"].append(wall)
@@ -69,7 +85,9 @@ def measure(n: int, connected: bool, steady: bool, repeats: int) -> dict:
             nonlocal result
             result = sn.simulate(sc, targets=targets)
 
+        _inside[0] = 0.0
         wall, cpu = timed(run)
+        shares.append(_inside[0] / (wall - _inside[0]))
         walls["default"].append(wall)
         cpus["default"].append(cpu)
     assert result is not None
@@ -93,6 +111,8 @@ def measure(n: int, connected: bool, steady: bool, repeats: int) -> dict:
         "cpu_default_s": cpu_on,
         "cpu_off_s": cpu_base,
         "cpu_overhead": cpu_on / cpu_base - 1.0,
+        "in_run_share": statistics.median(shares),
+        "in_run_shares": shares,
         "walls": walls,
         "cpus": cpus,
         "load_average": os.getloadavg(),
@@ -103,6 +123,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--swarms", nargs="+", default=["random", "connected"])
+    parser.add_argument("--starts", nargs="+", default=["rest"], help="rest and/or steady")
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results/metrics.json")
     args = parser.parse_args()
     rows = []
@@ -112,7 +134,7 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|")
     for n in args.sizes:
-        cases = [(False, False), (True, False)] + ([(True, True)] if n == max(args.sizes) else [])
+        cases = [(w == "connected", s == "steady") for s in args.starts for w in args.swarms]
         for connected, steady in cases:
             row = measure(n, connected, steady, args.repeats)
             rows.append(row)
@@ -121,7 +143,8 @@ def main() -> None:
                 f"{row['lambda_2_frames']} of {row['metrics_frames']} | "
                 f"{row['wall_default_s']:.2f} s, {row['wall_off_s']:.2f} s, "
                 f"{100 * row['overhead']:+.0f} % | {row['cpu_default_s']:.2f} s, "
-                f"{row['cpu_off_s']:.2f} s, {100 * row['cpu_overhead']:+.0f} % |",
+                f"{row['cpu_off_s']:.2f} s, {100 * row['cpu_overhead']:+.0f} % | "
+                f"{100 * row['in_run_share']:.1f} % |",
                 flush=True,
             )
     machine = {

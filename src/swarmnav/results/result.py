@@ -38,7 +38,8 @@ class SimulationResult:
     and ``violations``: the first :class:`Violation` of each guarantee, or None.
 
     Swarm metrics (see :mod:`swarmnav.frames.metrics`), shape (F,), NaN at frames where they
-    were not evaluated (every ``scenario.metrics_period`` frames): ``algebraic_connectivity``
+    were not evaluated (they are every ``scenario.metrics_period`` frames, and
+    ``algebraic_connectivity`` every ``scenario.connectivity_period``): ``algebraic_connectivity``
     (second smallest Laplacian eigenvalue of the mutual sensing graph), ``components`` (its
     connected components), ``tree_depth`` (of the target tree) and ``min_pair_distance`` (m,
     between any two agents).
