@@ -1,0 +1,307 @@
+"""Every guarantee's monitor, both ways: runs built to break distance (above rho, below rho'''),
+speed, acceleration and connectivity are flagged at the step a hand calculation gives, by the
+compiled engine and by the reference alike; a ratio of 1 + 1e-6 is flagged and 1 + 1e-10 is not.
+
+The runs use a static leader (a segment with direction [0, 0, 0]) or one on a straight line,
+and followers with sigma = 0, for which the law outside rho' is purely radial,
+u_r = a (r - rho'), inside rho'' u_r = a' (r - rho''), and zero in the band. Followers start
+already following their target (``targets=``), so one can start exactly at a chosen distance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import swarmnav as sn
+from swarmnav.engine.reference import simulate_reference
+from swarmnav.method.selection import tie_key
+from swarmnav.results.result import Violation
+
+C_V = math.sqrt(5.0) * (2.0 + math.sqrt(3.0))
+"""The constant of eq. (9): V = min(U, sqrt(A h / (sqrt(5) (2 + sqrt(3)))))."""
+
+FLAGGED, KEPT = 1.0 + 1e-6, 1.0 + 1e-10
+
+
+def follower(**changes: float) -> sn.Follower:
+    """rho = 9, rho' = 7, rho'' = 4, rho''' = 2, U = 0.6, A = 2, k = 0, sigma = 0."""
+    values = dict(
+        sensing_radius=9.0,
+        outer_radius=7.0,
+        inner_radius=4.0,
+        min_radius=2.0,
+        max_speed=0.6,
+        max_accel=2.0,
+        k=0.0,
+        sigma=0.0,
+    )
+    return sn.Follower(**{**values, **changes})
+
+
+def hand_gains(f: sn.Follower) -> tuple[float, float, float]:
+    """``(V, a, a')`` of eq. (9), written out."""
+    h = min(f.sensing_radius - f.outer_radius, f.inner_radius - f.min_radius)
+    v = min(f.max_speed, math.sqrt(f.max_accel * h / C_V))
+    return v, v / (f.sensing_radius - f.outer_radius), v / (f.inner_radius - f.min_radius)
+
+
+def scenario(
+    followers: list[sn.Follower],
+    positions: list[tuple[float, float, float]],
+    duration: float,
+    dt: float = 0.01,
+    leader_speed: float = 0.0,
+    leader_direction: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    seed: int = 0,
+    graph_every: int | None = None,
+    record_every: int = 1000,
+) -> sn.Scenario:
+    pos = np.array(positions, dtype=float)
+    leader = sn.from_segments(pos[0], leader_speed, [(1e6, leader_direction)])
+    return sn.Scenario(
+        followers=tuple(followers),
+        positions=pos,
+        leader=leader,
+        dt=dt,
+        duration=duration,
+        seed=seed,
+        record_every=record_every,
+        graph_every=graph_every,
+        allow_unsafe=True,
+    )
+
+
+def both(sc: sn.Scenario, targets: list[int]) -> tuple[sn.SimulationResult, ...]:
+    """The compiled run and the reference run; their violations agree."""
+    t = np.array(targets, dtype=np.int64)
+    compiled, reference = sn.simulate(sc, targets=t), simulate_reference(sc, targets=t)
+    for kind, v in compiled.violations.items():
+        w = reference.violations[kind]
+        assert (v is None) == (w is None), (kind, v, w)
+        if v is not None:
+            assert (v.time, v.follower) == pytest.approx((w.time, w.follower), abs=1e-12)
+            assert v.value == pytest.approx(w.value, rel=1e-12)
+    return compiled, reference
+
+
+def only(result: sn.SimulationResult, *kinds: str) -> None:
+    broken = {k for k, v in result.violations.items() if v is not None}
+    assert broken == set(kinds), result.violations
+
+
+# --- a ratio of 1 + 1e-6 is flagged, 1 + 1e-10 is not ------------------------------------------
+
+
+@pytest.mark.parametrize("ratio", [FLAGGED, KEPT])
+def test_distance_above_rho_at_the_start(ratio: float) -> None:
+    r0 = 9.0 * ratio
+    compiled, reference = both(
+        scenario([follower()], [(0, 0, 0), (r0, 0, 0)], duration=0.05), [-1, 0]
+    )
+    for result in (compiled, reference):
+        assert result.max_distance_ratio[1] == pytest.approx(ratio, rel=1e-13)
+        if ratio == FLAGGED:
+            assert result.violations["distance"] == Violation(0.0, 1, r0)
+        else:
+            assert result.violations["distance"] is None
+            only(result)
+
+
+@pytest.mark.parametrize("ratio", [FLAGGED, KEPT])
+def test_distance_below_min_radius_at_the_start(ratio: float) -> None:
+    r0 = 2.0 / ratio  # rho''' / r = ratio
+    compiled, reference = both(
+        scenario([follower()], [(0, 0, 0), (0, -r0, 0)], duration=0.05), [-1, 0]
+    )
+    for result in (compiled, reference):
+        assert result.min_distance[1] == r0  # inside rho'' the follower backs away at once
+        if ratio == FLAGGED:
+            assert result.violations["distance"] == Violation(0.0, 1, r0)
+        else:
+            only(result)
+
+
+@pytest.mark.parametrize("ratio", [FLAGGED, KEPT])
+def test_speed_above_the_leader_bound_at_the_start(ratio: float) -> None:
+    # Follower 2 (U = 0.3) sets U_leader = 0.3 and rests in its band; follower 1 (V = 0.6,
+    # a = 0.3) starts where a (r - rho') = ratio * U_leader, inside its rho.
+    slow = follower(max_speed=0.3)
+    fast = follower()
+    bound = hand_gains(slow)[0]
+    _, a, _ = hand_gains(fast)
+    assert bound == 0.3 and a == pytest.approx(0.3)
+    r0 = 7.0 + ratio * bound / a
+    compiled, reference = both(
+        scenario([fast, slow], [(0, 0, 0), (r0, 0, 0), (0, 0, 5.5)], duration=0.05),
+        [-1, 0, 0],
+    )
+    for result in (compiled, reference):
+        assert result.max_speed_ratio[1] == pytest.approx(ratio, rel=1e-12)
+        assert result.max_speed_ratio[2] == 0.0
+        if ratio == FLAGGED:
+            only(result, "speed")
+            v = result.violations["speed"]
+            assert (v.time, v.follower) == (0.0, 1)
+            assert v.value == pytest.approx(ratio, rel=1e-12)
+        else:
+            only(result)
+
+
+@pytest.mark.parametrize("ratio", [FLAGGED, KEPT])
+def test_acceleration_above_max_accel_at_the_first_step(ratio: float) -> None:
+    # With U large, V = sqrt(A h / C_V); toward a static target the first Euler step changes
+    # u_r by -a dt u_r, so |du/dt| / A = a u_r(0) / A: start where that equals the ratio (far
+    # beyond rho, so distance, speed and connectivity break too, at t = 0; acceleration is
+    # checked from the first step on, and then falls as u_r does).
+    f = follower(max_speed=100.0)
+    _, a, _ = hand_gains(f)
+    r0 = 7.0 + ratio * f.max_accel / (a * a)
+    dt = 0.01
+    compiled, reference = both(scenario([f], [(0, 0, 0), (0, 0, r0)], 0.1, dt=dt), [-1, 0])
+    for result in (compiled, reference):
+        assert result.max_accel_ratio[1] == pytest.approx(ratio, rel=1e-11)
+        if ratio == FLAGGED:
+            only(result, "distance", "speed", "acceleration", "connectivity")
+            v = result.violations["acceleration"]
+            assert (v.time, v.follower) == (pytest.approx(dt, abs=1e-15), 1)
+            assert v.value == pytest.approx(ratio, rel=1e-11)
+        else:
+            only(result, "distance", "speed", "connectivity")
+
+
+@pytest.mark.parametrize("ratio", [FLAGGED, KEPT])
+def test_connectivity_lost_at_the_start(ratio: float) -> None:
+    # Follower 2 rests (no target) beside the leader, so the sensing graph is checked at once;
+    # follower 1 senses only the leader, at ratio * rho_1.
+    r0 = 9.0 * ratio
+    compiled, reference = both(
+        scenario(
+            [follower(), follower()],
+            [(0, 0, 0), (r0, 0, 0), (-3.0, 0, 0)],
+            duration=0.05,
+            graph_every=1,
+        ),
+        [-1, 0, -1],
+    )
+    for result in (compiled, reference):
+        if ratio == FLAGGED:
+            only(result, "distance", "speed", "connectivity")
+            assert result.violations["connectivity"] == Violation(0.0, None, 0.0)
+        else:
+            only(result)
+            assert result.targets[2] == -1
+
+
+# --- broken later, at the step a recurrence gives ----------------------------------------------
+
+
+def recurrence(f: sn.Follower, x_follower: float, speed: float, dt: float, steps: int):
+    """Distance r_s from a leader at 0 moving at ``speed`` along +x to a follower at
+    ``x_follower`` on the x axis that follows it, step by step as explicit Euler moves them:
+    the follower's velocity is u_r (eqs. 3-4, sigma = 0) toward the leader."""
+    _, a, a_inner = hand_gains(f)
+    x_leader, x, out = 0.0, x_follower, []
+    for _ in range(steps + 1):
+        r = abs(x_leader - x)
+        if r >= f.outer_radius:
+            u = a * (r - f.outer_radius)
+        elif r <= f.inner_radius:
+            u = a_inner * (r - f.inner_radius)
+        else:
+            u = 0.0
+        out.append(r)
+        toward_leader = math.copysign(1.0, x_leader - x)
+        x_leader += dt * speed
+        x += dt * u * toward_leader
+    return np.array(out)
+
+
+def first_step(condition: np.ndarray) -> int:
+    hits = np.flatnonzero(condition)
+    assert len(hits), "the hand calculation never breaks the bound"
+    return int(hits[0])
+
+
+@pytest.mark.parametrize("graph_every", [1, 7])
+def test_leader_outrunning_a_follower_breaks_distance_speed_and_connectivity(graph_every):
+    # The leader moves off at 1 m/s > V = 0.6; the follower behind it settles towards
+    # r = rho' + 1/a = 10.3 m > rho, so it crosses rho near t = 4.55 s.
+    f, dt, steps = follower(), 0.01, 600
+    r = recurrence(f, -5.5, 1.0, dt, steps)
+    s_far = first_step(r / 9.0 > 1.0 + 1e-9)
+    s_fast = first_step(hand_gains(f)[1] * (r - 7.0) / 0.6 > 1.0 + 1e-9)
+    s_graph = -(-s_far // graph_every) * graph_every
+    assert 400 < s_far < 500 and s_fast == s_far
+    sc = scenario(
+        [f],
+        [(0, 0, 0), (-5.5, 0, 0)],
+        steps * dt,
+        leader_speed=1.0,
+        leader_direction=(1, 0, 0),
+        graph_every=graph_every,
+    )
+    compiled, _ = both(sc, [-1, 0])
+    only(compiled, "distance", "speed", "connectivity")
+    v = compiled.violations
+    assert v["distance"].time == pytest.approx(s_far * dt, abs=1e-9)
+    assert v["distance"].value == pytest.approx(r[s_far], rel=1e-9)
+    assert v["speed"].time == pytest.approx(s_fast * dt, abs=1e-9)
+    assert v["connectivity"].time == pytest.approx(s_graph * dt, abs=1e-9)
+    assert compiled.max_distance_ratio[1] == pytest.approx(r.max() / 9.0, rel=1e-9)
+
+
+def test_leader_running_into_a_follower_breaks_min_radius():
+    # The leader drives at 1 m/s into a follower ahead of it, which backs away at most at
+    # a' (rho'' - r): it settles towards rho'' - 1/a' = 0.67 m < rho''' = 2 m.
+    f, dt, steps = follower(), 0.01, 600
+    r = recurrence(f, 5.5, 1.0, dt, steps)
+    s_close = first_step(r < 2.0 * (1.0 - 1e-9))
+    assert 100 < s_close < 600
+    sc = scenario([f], [(0, 0, 0), (5.5, 0, 0)], steps * dt, dt, 1.0, (1, 0, 0))
+    compiled, _ = both(sc, [-1, 0])
+    v = compiled.violations["distance"]
+    assert (v.time, v.follower) == (pytest.approx(s_close * dt, abs=1e-9), 1)
+    assert v.value == pytest.approx(r[s_close], rel=1e-9)
+    assert compiled.min_distance[1] == pytest.approx(r.min(), rel=1e-9)
+    assert compiled.violations["connectivity"] is None
+
+
+def test_guarantees_hold_when_the_hand_calculation_keeps_them():
+    # The same follower behind a leader at 0.5 m/s settles at rho' + 0.5/a = 8.67 m < rho.
+    f, dt, steps = follower(), 0.01, 600
+    r = recurrence(f, -5.5, 0.5, dt, steps)
+    assert r.max() < 9.0
+    sc = scenario([f], [(0, 0, 0), (-5.5, 0, 0)], steps * dt, dt, 0.5, (1, 0, 0), graph_every=1)
+    compiled, _ = both(sc, [-1, 0])
+    only(compiled)
+    assert compiled.max_distance_ratio[1] == pytest.approx(r.max() / 9.0, rel=1e-9)
+    assert compiled.min_distance[1] == pytest.approx(r.min(), rel=1e-9)
+
+
+# --- an exact mirror-image tie -----------------------------------------------------------------
+
+
+def mirror_tie(seed: int) -> sn.Scenario:
+    """Followers 1 and 2, mirror images under x -> -x, head for the leader at (0, 0, 1) and
+    cross resting follower 3's sphere rho'_3 = 5 (around the origin) at the same instant."""
+    mover = follower(outer_radius=3.0, inner_radius=2.0, min_radius=1.0)
+    rest = follower(outer_radius=5.0, inner_radius=4.0, min_radius=1.0)
+    positions = [(0, 0, 1.0), (5.5, 0, 0), (-5.5, 0, 0), (0, 0, 0)]
+    return scenario([mover, mover, rest], positions, duration=3.0, seed=seed)
+
+
+def test_mirror_image_tie_is_broken_by_the_seeded_key_in_engine_and_reference():
+    keys = {s: {j: tie_key(s, 3, j) for j in (1, 2)} for s in range(40)}
+    winners = {s: min(k, key=k.get) for s, k in keys.items()}
+    seeds = [next(s for s, w in winners.items() if w == want) for want in (1, 2)]
+    times = set()
+    for seed in seeds:
+        compiled, reference = both(mirror_tie(seed), [-1, 0, 0, -1])
+        assert compiled.targets[3] == reference.targets[3] == winners[seed]
+        assert compiled.t_select[3] == pytest.approx(reference.t_select[3], abs=1e-12)
+        np.testing.assert_allclose(compiled.positions, reference.positions, atol=1e-9)
+        times.add(compiled.t_select[3])
+    assert len(times) == 1 and 1.0 < times.pop() < 3.0

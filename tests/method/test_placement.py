@@ -1,0 +1,125 @@
+"""Assumption 1 (docs/method.md): each follower has an agent in its own band
+rho''_i < r < rho'_i and none within rho''_i, some follower has the leader in its band, and the
+initial sensing graph is leader semi-connected; checked with neighbours just inside and just
+outside each sphere, and with followers of different radii."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import swarmnav as sn
+from swarmnav.method.placement import assumption1_problems, generate_placement, placement_tree
+
+EPS = 1e-6
+
+
+def follower(rho: float, outer: float, inner: float, low: float) -> sn.Follower:
+    return sn.Follower(rho, outer, inner, low, 0.6, 2.0, 0.5, 1.0)
+
+
+WIDE = follower(9.0, 7.0, 4.0, 2.0)
+NARROW = follower(4.0, 3.0, 2.0, 1.0)
+
+
+def problems(followers, positions) -> list[str]:
+    return assumption1_problems(np.array(positions, dtype=float), followers)
+
+
+def starts(found: list[str], *prefixes: str) -> None:
+    assert len(found) == len(prefixes), found
+    for text, prefix in zip(found, prefixes, strict=True):
+        assert text.startswith(prefix), (text, prefix)
+
+
+@pytest.mark.parametrize("d", [4.0 + EPS, 5.5, 7.0 - EPS])
+def test_leader_just_inside_the_band_is_valid(d):
+    assert problems([WIDE], [(0, 0, 0), (d, 0, 0)]) == []
+
+
+@pytest.mark.parametrize("d", [4.0 - EPS, 4.0])
+def test_leader_on_or_just_inside_the_inner_sphere(d):
+    starts(
+        problems([WIDE], [(0, 0, 0), (0, d, 0)]),
+        "follower 1: the leader is within its inner_radius",
+        "follower 1: no agent in its band",
+        "no follower has the leader in its band",
+    )
+
+
+@pytest.mark.parametrize("d", [7.0, 7.0 + EPS, 9.0])
+def test_leader_on_or_just_outside_the_outer_sphere(d):
+    starts(
+        problems([WIDE], [(0, 0, 0), (0, 0, d)]),
+        "follower 1: no agent in its band",
+        "no follower has the leader in its band",
+    )
+
+
+@pytest.mark.parametrize("d", [9.0 + EPS, 12.0])
+def test_leader_out_of_sensing_range_is_unreachable(d):
+    starts(
+        problems([WIDE], [(0, 0, 0), (d, 0, 0)]),
+        "follower 1: no agent in its band",
+        "no follower has the leader in its band",
+        "follower 1: not reachable from the leader",
+    )
+
+
+def test_beyond_one_followers_band_but_inside_anothers_radii():
+    # Follower 2 (rho' = 8) makes the neighbour search reach 8 m; follower 1 (rho' = 7) has
+    # the leader at 7.5 m: sensed (rho = 9) but outside its band.
+    big = follower(10.0, 8.0, 5.0, 2.0)
+    starts(
+        problems([WIDE, big], [(0, 0, 0), (7.5, 0, 0), (-6.0, 0, 0)]),
+        "follower 1: no agent in its band 4 m < r < 7 m (nearest is the leader at 7.5 m)",
+    )
+    assert problems([WIDE, big], [(0, 0, 0), (7.0 - EPS, 0, 0), (-6.0, 0, 0)]) == []
+
+
+def test_no_follower_has_the_leader_in_its_band():
+    # Followers 1 and 2 are in each other's band (5.5 m); the leader, at 8 m and 9.7 m, is in
+    # neither band, though follower 1 senses it.
+    found = problems([WIDE, WIDE], [(0, 0, 0), (8.0, 0, 0), (8.0, 5.5, 0)])
+    assert found == ["no follower has the leader in its band (inner_radius < r < outer_radius)"]
+    assert problems([WIDE, WIDE], [(0, 0, 0), (7.0 - EPS, 0, 0), (7.0 - EPS, 5.5, 0)]) == []
+
+
+@pytest.mark.parametrize("gap", [4.0 - EPS, 4.0, 4.0 + EPS])
+def test_mixed_radii_each_follower_judged_by_its_own_inner_sphere(gap):
+    # The narrow follower 2 has the leader in its band (2.5 m); the wide follower 1, `gap`
+    # beyond it, has the leader in its band too (6.5 m) and follower 2 within its own
+    # rho''_1 = 4 when gap <= 4, though follower 2's spheres are far smaller.
+    found = problems([WIDE, NARROW], [(0, 0, 0), (0, 2.5 + gap, 0), (0, 2.5, 0)])
+    if gap <= 4.0:
+        starts(found, "follower 1: follower 2 is within its inner_radius")
+    else:
+        assert found == []
+
+
+@pytest.mark.parametrize("gap", [2.0 - EPS, 2.0, 2.0 + EPS])
+def test_narrow_follower_with_a_neighbour_at_its_inner_sphere(gap):
+    # Follower 2 (rho'' = 2) has follower 1 at `gap` and the leader in its band, at
+    # 4.5 - gap; follower 1 has follower 2 within its rho''_1 = 4 throughout.
+    found = problems([WIDE, NARROW], [(0, 0, 0), (4.5, 0, 0), (4.5 - gap, 0, 0)])
+    mine = [p for p in found if p.startswith("follower 2")]
+    if gap <= 2.0:
+        starts(mine, "follower 2: follower 1 is within its inner_radius")
+    else:
+        assert mine == [], found
+    starts(found[:1], "follower 1: follower 2 is within its inner_radius")
+
+
+def test_generated_placements_keep_assumption_1_with_mixed_radii():
+    followers = [WIDE, NARROW, follower(6.0, 5.0, 3.0, 1.5)] * 4
+    inner = np.array([f.inner_radius for f in followers])
+    outer = np.array([f.outer_radius for f in followers])
+    margin = 0.05 * (outer - inner)
+    for seed in range(3):
+        positions, parents = placement_tree(followers, seed=seed)
+        assert problems(followers, positions) == []
+        # each follower sits in the middle 90 % of its own band around its parent
+        d = np.linalg.norm(positions[1:] - positions[parents[1:]], axis=1)
+        assert np.all(d >= inner + margin - 1e-9) and np.all(d <= outer - margin + 1e-9)
+        assert parents[0] == -1 and np.all(parents[1:] < np.arange(1, len(positions)))
+        np.testing.assert_array_equal(positions, generate_placement(followers, seed=seed))
