@@ -2,7 +2,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: paper test bench lint clean chromium
+.PHONY: paper test bench lint clean chromium mutate
 
 $(BIN)/swarmnav: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -34,9 +34,17 @@ chromium:
 bench: $(BIN)/swarmnav
 	$(BIN)/python benchmarks/bench_engine.py
 
+# Mutation testing (slow, not part of make test): cosmic-ray mutates a scratch copy of the
+# method and engine modules listed in mutation/cosmic-ray.toml, runs each mutant's tests with
+# Numba's JIT off and prints the score per module; docs/mutation.md has the survivors.
+MUTATE_JOBS ?= 2
+mutate: $(BIN)/swarmnav
+	$(BIN)/pip install --quiet -e '.[mutate]'
+	bash mutation/run.sh $(BIN) build/mutate $(MUTATE_JOBS)
+
 lint: $(BIN)/swarmnav
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
 clean:
-	rm -rf $(VENV) results
+	rm -rf $(VENV) results build
