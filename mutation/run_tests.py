@@ -21,9 +21,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 METHOD = "src/swarmnav/method/"
 LAW = ["tests/method/test_law_cases.py", "tests/method/test_law.py"]
-SELECTION = ["tests/method/test_selection.py"]
+SELECTION = ["tests/method/test_selection_edges.py", "tests/method/test_selection.py"]
 PLACEMENT = ["tests/method/test_placement.py"]
-ENGINE = ["tests/engine/test_monitors.py"]
+ENGINE = [
+    "tests/engine/test_monitors.py",
+    "tests/engine/test_reference.py",
+    "tests/engine/test_engine_small.py",
+]
 TESTS = {
     METHOD + "parameters.py": ["tests/method/test_parameters.py", *LAW, *ENGINE],
     METHOD + "law.py": LAW,
@@ -32,8 +36,8 @@ TESTS = {
     METHOD + "selection_compiled.py": [*SELECTION, *ENGINE],
     METHOD + "guarantees.py": [*ENGINE, *PLACEMENT],
     METHOD + "connectivity.py": [*PLACEMENT, *ENGINE],
-    METHOD + "placement.py": PLACEMENT,
-    METHOD + "leader.py": [*ENGINE, "tests/scenario/test_scenario.py"],
+    METHOD + "placement.py": [*PLACEMENT, "tests/engine/test_engine_small.py"],
+    METHOD + "leader.py": ["tests/method/test_leader.py", *ENGINE],
     "src/swarmnav/engine/loop.py": ENGINE,
     "src/swarmnav/engine/driver.py": ENGINE,
 }

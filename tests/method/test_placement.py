@@ -123,3 +123,62 @@ def test_generated_placements_keep_assumption_1_with_mixed_radii():
         assert np.all(d >= inner + margin - 1e-9) and np.all(d <= outer - margin + 1e-9)
         assert parents[0] == -1 and np.all(parents[1:] < np.arange(1, len(positions)))
         np.testing.assert_array_equal(positions, generate_placement(followers, seed=seed))
+
+
+# The generator's output for one seed, pinned: these numbers come from running
+# placement_tree([WIDE, NARROW, WIDE, NARROW], ...) below (Numba and plain NumPy draw the same
+# MT19937 stream); regenerate them only on a deliberate change of the generator.
+PINNED_3D = [
+    [1.0, -2.0, 0.5],
+    [7.36515371672, -0.446601774128, 0.843403466218],
+    [-1.609456771283, -2.50144199455, 0.188965774754],
+    [12.427267433632, -1.911729819136, 3.131900095479],
+    [-0.008233485323, -1.003490908913, -1.343754222113],
+]
+PINNED_PLANAR = [
+    [0.0, 0.0, 0.0],
+    [4.794723177701, 1.170138980026, 0.0],
+    [-1.389455971802, 1.530155861174, 0.0],
+    [3.159954408704, -3.465575154306, 0.0],
+    [-1.220267335298, -2.495682917031, 0.0],
+]
+
+
+def test_generated_placement_is_pinned_for_a_seed():
+    swarm = [WIDE, NARROW, WIDE, NARROW]
+    positions, parents = placement_tree(swarm, leader_position=(1.0, -2.0, 0.5), seed=3)
+    np.testing.assert_allclose(positions, PINNED_3D, rtol=0, atol=1e-11)
+    assert parents.tolist() == [-1, 0, 0, 1, 0]
+    planar, parents = placement_tree(swarm, seed=3, planar=True)
+    np.testing.assert_allclose(planar, PINNED_PLANAR, rtol=0, atol=1e-11)
+    assert parents.tolist() == [-1, 0, 0, 1, 0]
+    np.testing.assert_array_equal(generate_placement(swarm), generate_placement(swarm, seed=0))
+
+
+def test_no_room_left_is_reported():
+    with pytest.raises(sn.PlacementError, match="follower 1: no room left for it"):
+        placement_tree([WIDE, WIDE], tries=0)
+
+
+def test_many_unreachable_followers_are_listed_up_to_twenty():
+    positions = [(0, 0, 0)] + [(100.0 + 10.0 * i, 0, 0) for i in range(25)]
+    found = problems([WIDE] * 25, positions)
+    listed = ", ".join(str(i) for i in range(1, 21))
+    assert found[-1] == (
+        f"followers {listed} and 5 more: not reachable from the leader in the initial sensing graph"
+    )
+
+
+def test_a_link_at_exactly_the_tolerated_reach_counts():
+    # The edge j -> i exists while |x_j - x_i| <= rho_i (1 + 1e-9), equality included.
+    from swarmnav.method.connectivity import leader_semi_connected_grid
+    from swarmnav.method.guarantees import LIMIT
+    from swarmnav.method.parameters import parameter_table
+
+    table = parameter_table([WIDE, WIDE])
+    reach = 9.0 * LIMIT
+    for x, connected in ((reach, True), (np.nextafter(reach, 20.0), False)):
+        pos = np.array([[0.0, 0.0, 0.0], [-x, 0.0, 0.0], [-x, 0.0, -x]])
+        visited, queue = np.zeros(3, dtype=bool), np.zeros(3, dtype=np.int64)
+        assert leader_semi_connected_grid(table, pos, visited, queue) == connected
+        assert visited.tolist() == [True, connected, connected]

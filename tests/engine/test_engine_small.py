@@ -1,0 +1,102 @@
+"""The compiled engine against the NumPy reference on small swarms that start at rest and
+follow a leader turning in 3D: every recorded array (positions, velocities, r, theta, the
+acceleration peaks), the selections and the monitors agree. The runs are short enough to run
+with Numba's JIT off (``make mutate``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import swarmnav as sn
+from swarmnav.engine.reference import simulate_reference
+
+HEADINGS = [(1.0, 2.0, 3.0), (-2.0, 0.5, -1.0), (0.0, -1.0, 0.4)]
+
+
+def small_swarm(seed: int, speed_factor: float = 2.5, **changes) -> sn.Scenario:
+    followers = tuple(sn.random_followers(5, seed=seed))
+    positions = sn.generate_placement(followers, leader_position=(1.0, -2.0, 0.5), seed=seed)
+    speed = speed_factor * sn.leader_speed_bound(followers)
+    leader = sn.from_segments(
+        positions[0], speed, [(2.5 * (k + 1), h) for k, h in enumerate(HEADINGS)]
+    )
+    settings = dict(dt=0.02, duration=8.0, seed=seed, record_every=7, allow_unsafe=True)
+    return sn.Scenario(
+        followers=followers, positions=positions, leader=leader, **{**settings, **changes}
+    )
+
+
+def assert_same(a: sn.SimulationResult, b: sn.SimulationResult) -> None:
+    np.testing.assert_array_equal(a.targets, b.targets)
+    np.testing.assert_allclose(a.t_select, b.t_select, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.times, b.times, rtol=0, atol=1e-12)
+    for name in ("positions", "velocities", "distances", "theta", "accel_peak_ratio"):
+        np.testing.assert_allclose(
+            getattr(a, name), getattr(b, name), rtol=0, atol=1e-9, err_msg=name
+        )
+    for name in ("max_distance_ratio", "min_distance", "max_speed_ratio", "max_accel_ratio"):
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-9, err_msg=name)
+    for kind, v in a.violations.items():
+        w = b.violations[kind]
+        assert (v is None) == (w is None), (kind, v, w)
+        if v is not None:
+            assert (v.time, v.follower) == pytest.approx((w.time, w.follower), abs=1e-12)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_small_swarm_from_rest_matches_the_reference(seed):
+    scenario = small_swarm(seed)
+    compiled = sn.simulate(scenario)
+    chosen = compiled.t_select[compiled.targets >= 0]
+    assert len(chosen) >= 3 and len(set(chosen)) == len(chosen), "selections at distinct times"
+    # the leader moves by explicit Euler along its segments
+    speed = scenario.leader_speed
+    for time, heading in ((1.4, HEADINGS[0]), (4.9, HEADINGS[1]), (7.0, HEADINGS[2])):
+        frame = round(time / (scenario.dt * scenario.record_every))
+        u = np.asarray(heading) / np.linalg.norm(heading)
+        np.testing.assert_allclose(compiled.velocities[frame, 0], speed * u, atol=1e-12)
+    assert_same(compiled, simulate_reference(scenario))
+
+
+def test_small_swarm_too_fast_leader_matches_the_reference():
+    scenario = small_swarm(3, speed_factor=6.0, graph_every=3)
+    compiled = sn.simulate(scenario)
+    assert not compiled.held
+    assert_same(compiled, simulate_reference(scenario))
+
+
+def test_chunks_and_threads_do_not_change_a_small_run(monkeypatch):
+    scenario = small_swarm(1)
+    whole = sn.simulate(scenario, parallel=False)
+    threaded = sn.simulate(scenario, parallel=True)
+    from swarmnav.engine import driver
+
+    monkeypatch.setattr(driver, "_next_chunk", lambda previous, done, elapsed: 37)
+    chunked = sn.simulate(scenario, parallel=False)
+    for other in (threaded, chunked):
+        for name in ("positions", "velocities", "distances", "theta", "accel_peak_ratio"):
+            np.testing.assert_array_equal(getattr(whole, name), getattr(other, name))
+        np.testing.assert_array_equal(whole.targets, other.targets)
+        np.testing.assert_array_equal(whole.max_accel_ratio, other.max_accel_ratio)
+
+
+@pytest.mark.parametrize(
+    ("start", "t_select"), [(9.0, 2.0 / 3.0), (float(np.nextafter(9.0, 10.0)), 5.0 / 3.0)]
+)
+def test_a_mover_exactly_at_rho_before_the_step_is_sensed(start, t_select):
+    # The leader moves 3 m per step (dt = 1 s) toward resting follower 1 at the origin, from
+    # `start`: exactly at rho = 9 it is sensed and crosses rho' = 7 at 2/3 of the first step;
+    # a rounding step beyond rho it is not, and the follower selects it in the second step,
+    # when it crosses rho'' = 4 (from 6 m to 3 m: at 2/3 of that step).
+    f = sn.Follower(9.0, 7.0, 4.0, 2.0, 0.6, 2.0, 0.5, 1.0)
+    positions = np.array([[start, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    leader = sn.from_segments(positions[0], 3.0, [(10.0, (-1.0, 0.0, 0.0))])
+    scenario = sn.Scenario(
+        followers=(f,), positions=positions, leader=leader, dt=1.0, duration=3.0,
+        record_every=1, allow_unsafe=True,
+    )  # fmt: skip
+    compiled, reference = sn.simulate(scenario), simulate_reference(scenario)
+    for result in (compiled, reference):
+        assert result.targets[1] == 0
+        assert result.t_select[1] == pytest.approx(t_select, abs=1e-12)
