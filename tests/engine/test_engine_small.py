@@ -10,6 +10,7 @@ import pytest
 
 import swarmnav as sn
 from swarmnav.engine.reference import simulate_reference
+from swarmnav.frames.metrics import METRIC_NAMES
 
 HEADINGS = [(1.0, 2.0, 3.0), (-2.0, 0.5, -1.0), (0.0, -1.0, 0.4)]
 
@@ -37,6 +38,8 @@ def assert_same(a: sn.SimulationResult, b: sn.SimulationResult) -> None:
         )
     for name in ("max_distance_ratio", "min_distance", "max_speed_ratio", "max_accel_ratio"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-9, err_msg=name)
+    for name in METRIC_NAMES:
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-9, err_msg=name)
     for kind, v in a.violations.items():
         w = b.violations[kind]
         assert (v is None) == (w is None), (kind, v, w)
@@ -60,14 +63,14 @@ def test_small_swarm_from_rest_matches_the_reference(seed):
 
 
 def test_small_swarm_too_fast_leader_matches_the_reference():
-    scenario = small_swarm(3, speed_factor=6.0, graph_every=3)
+    scenario = small_swarm(3, speed_factor=6.0, graph_every=3, metrics_every=2)
     compiled = sn.simulate(scenario)
     assert not compiled.held
     assert_same(compiled, simulate_reference(scenario))
 
 
 def test_chunks_and_threads_do_not_change_a_small_run(monkeypatch):
-    scenario = small_swarm(1)
+    scenario = small_swarm(1, metrics_every=3)
     whole = sn.simulate(scenario, parallel=False)
     threaded = sn.simulate(scenario, parallel=True)
     from swarmnav.engine import driver
@@ -78,6 +81,9 @@ def test_chunks_and_threads_do_not_change_a_small_run(monkeypatch):
         for name in ("positions", "velocities", "distances", "theta", "accel_peak_ratio"):
             np.testing.assert_array_equal(getattr(whole, name), getattr(other, name))
         np.testing.assert_array_equal(whole.targets, other.targets)
+        for name in METRIC_NAMES:
+            np.testing.assert_array_equal(getattr(whole, name), getattr(other, name))
+        assert np.isfinite(whole.components[::3]).all() and np.isnan(whole.components[1::3]).all()
         np.testing.assert_array_equal(whole.max_accel_ratio, other.max_accel_ratio)
 
 
