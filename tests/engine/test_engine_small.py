@@ -87,22 +87,41 @@ def test_chunks_and_threads_do_not_change_a_small_run(monkeypatch):
         np.testing.assert_array_equal(whole.max_accel_ratio, other.max_accel_ratio)
 
 
-@pytest.mark.parametrize(
-    ("start", "t_select"), [(9.0, 2.0 / 3.0), (float(np.nextafter(9.0, 10.0)), 5.0 / 3.0)]
-)
-def test_a_mover_exactly_at_rho_before_the_step_is_sensed(start, t_select):
-    # The leader moves 3 m per step (dt = 1 s) toward resting follower 1 at the origin, from
-    # `start`: exactly at rho = 9 it is sensed and crosses rho' = 7 at 2/3 of the first step;
-    # a rounding step beyond rho it is not, and the follower selects it in the second step,
-    # when it crosses rho'' = 4 (from 6 m to 3 m: at 2/3 of that step).
-    f = sn.Follower(9.0, 7.0, 4.0, 2.0, 0.6, 2.0, 0.5, 1.0)
-    positions = np.array([[start, 0.0, 0.0], [0.0, 0.0, 0.0]])
-    leader = sn.from_segments(positions[0], 3.0, [(10.0, (-1.0, 0.0, 0.0))])
-    scenario = sn.Scenario(
-        followers=(f,), positions=positions, leader=leader, dt=1.0, duration=3.0,
-        record_every=1, allow_unsafe=True,
+def one_step_scenario(followers, positions, axis: int) -> sn.Scenario:
+    """The leader moves 3 m per step (dt = 1 s) along -``axis``."""
+    direction = [0.0, 0.0, 0.0]
+    direction[axis] = -1.0
+    leader = sn.from_segments(positions[0], 3.0, [(10.0, direction)])
+    return sn.Scenario(
+        followers=tuple(followers), positions=np.array(positions, dtype=float), leader=leader,
+        dt=1.0, duration=3.0, record_every=1, allow_unsafe=True,
     )  # fmt: skip
-    compiled, reference = sn.simulate(scenario), simulate_reference(scenario)
-    for result in (compiled, reference):
+
+
+F9 = sn.Follower(9.0, 7.0, 4.0, 2.0, 0.6, 2.0, 0.5, 1.0)
+BEYOND = float(np.nextafter(9.0, 10.0))
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+@pytest.mark.parametrize(("start", "t_select"), [(9.0, 2.0 / 3.0), (BEYOND, 5.0 / 3.0)])
+def test_a_mover_exactly_at_rho_before_the_step_is_sensed(axis, start, t_select):
+    # The leader moves toward resting follower 1 at the origin from `start` along an axis:
+    # exactly at rho = 9 it is sensed and crosses rho' = 7 at 2/3 of the first step; a
+    # rounding step beyond rho it is not, and the follower selects it in the second step,
+    # when it crosses rho'' = 4 (from 6 m to 3 m: at 2/3 of that step).
+    leader = [0.0, 0.0, 0.0]
+    leader[axis] = start
+    scenario = one_step_scenario([F9], [leader, (0, 0, 0)], axis)
+    for result in (sn.simulate(scenario), simulate_reference(scenario)):
         assert result.targets[1] == 0
         assert result.t_select[1] == pytest.approx(t_select, abs=1e-12)
+
+
+def test_a_follower_not_sensed_at_the_start_does_not_hide_the_others():
+    # Follower 1 has the leader beyond rho before the step and within it after; follower 2,
+    # listed after it in the same grid cell, is crossed in the first step and selects then.
+    positions = [(9.0, 0, 0), (2.0, 6.5, 0), (0, 0, 0)]
+    scenario = one_step_scenario([F9, F9], positions, axis=0)
+    for result in (sn.simulate(scenario), simulate_reference(scenario)):
+        assert result.targets[2] == 0
+        assert result.t_select[2] == pytest.approx(2.0 / 3.0, abs=1e-12)

@@ -78,6 +78,8 @@ def both(sc: sn.Scenario, targets: list[int]) -> tuple[sn.SimulationResult, ...]
     """The compiled run and the reference run; their violations agree."""
     t = np.array(targets, dtype=np.int64)
     compiled, reference = sn.simulate(sc, targets=t), simulate_reference(sc, targets=t)
+    for result in (compiled, reference):
+        np.testing.assert_array_equal(result.t_select[t >= 0], 0.0)  # selected at t = 0
     for kind, v in compiled.violations.items():
         w = reference.violations[kind]
         assert (v is None) == (w is None), (kind, v, w)

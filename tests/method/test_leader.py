@@ -32,7 +32,9 @@ def test_waypoints_become_segments_at_the_given_speed():
     path = sn.from_waypoints((0.0, 0.0, 0.0), 0.5, [(3, 4, 0), (3, 4, 0), (3, 4, 2)])
     np.testing.assert_allclose(path.until, [10.0, 14.0])
     np.testing.assert_allclose(path.velocity, [[0.3, 0.4, 0.0], [0.0, 0.0, 0.5]])
-    assert len(sn.from_waypoints((1, 1, 1), 1.0, []).until) == 0
+    still = sn.from_waypoints((1, 1, 1), 1.0, [])
+    assert still.until.shape == (0,) and still.velocity.shape == (0, 3)
+    np.testing.assert_array_equal(still.velocity_at(0.0), [0.0, 0.0, 0.0])
 
 
 @pytest.mark.parametrize(

@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 
 import swarmnav as sn
-from swarmnav.method.placement import assumption1_problems, generate_placement, placement_tree
+from swarmnav.method.placement import (
+    assumption1_problems,
+    check_placement,
+    generate_placement,
+    placement_tree,
+)
 
 EPS = 1e-6
 
@@ -64,6 +69,12 @@ def test_leader_out_of_sensing_range_is_unreachable(d):
         "no follower has the leader in its band",
         "follower 1: not reachable from the leader",
     )
+
+
+def test_check_placement_raises_only_for_a_broken_placement():
+    check_placement(np.array([(0, 0, 0), (5.5, 0, 0)], dtype=float), [WIDE])
+    with pytest.raises(sn.PlacementError, match="follower 1: no agent in its band"):
+        check_placement(np.array([(0, 0, 0), (7.5, 0, 0)], dtype=float), [WIDE])
 
 
 def test_beyond_one_followers_band_but_inside_anothers_radii():
