@@ -15,8 +15,8 @@ from swarmnav.frames.metrics import METRIC_NAMES
 HEADINGS = [(1.0, 2.0, 3.0), (-2.0, 0.5, -1.0), (0.0, -1.0, 0.4)]
 
 
-def small_swarm(seed: int, speed_factor: float = 2.5, **changes) -> sn.Scenario:
-    followers = tuple(sn.random_followers(5, seed=seed))
+def small_swarm(seed: int, speed_factor: float = 2.5, ranges=None, **changes) -> sn.Scenario:
+    followers = tuple(sn.random_followers(5, seed=seed, **(ranges or {})))
     positions = sn.generate_placement(followers, leader_position=(1.0, -2.0, 0.5), seed=seed)
     speed = speed_factor * sn.leader_speed_bound(followers)
     leader = sn.from_segments(
@@ -59,6 +59,14 @@ def test_small_swarm_from_rest_matches_the_reference(seed):
         frame = round(time / (scenario.dt * scenario.record_every))
         u = np.asarray(heading) / np.linalg.norm(heading)
         np.testing.assert_allclose(compiled.velocities[frame, 0], speed * u, atol=1e-12)
+    assert_same(compiled, simulate_reference(scenario))
+
+
+def test_swarm_of_sub_metre_radii_matches_the_reference():
+    # every rho below 1 m: the selection grid's cells and travel budgets scale with them
+    scenario = small_swarm(4, ranges={"sensing_radius": (0.5, 0.9)})
+    compiled = sn.simulate(scenario)
+    assert scenario.table[1:, 0].max() < 1.0 and np.sum(compiled.targets >= 0) >= 3
     assert_same(compiled, simulate_reference(scenario))
 
 

@@ -307,3 +307,23 @@ def test_mirror_image_tie_is_broken_by_the_seeded_key_in_engine_and_reference():
         np.testing.assert_allclose(compiled.positions, reference.positions, atol=1e-9)
         times.add(compiled.t_select[3])
     assert len(times) == 1 and 1.0 < times.pop() < 3.0
+
+
+def test_distance_exactly_at_the_tolerated_min_radius_is_kept():
+    # r = rho''' (1 - 1e-9) exactly (on an axis r is exact): the rule is r < that, so it holds
+    r0 = 2.0 * (1.0 - 1e-9)
+    compiled, _ = both(scenario([follower()], [(0, 0, 0), (0, 0, r0)], duration=0.02), [-1, 0])
+    assert compiled.min_distance[1] == r0
+    assert compiled.violations["distance"] is None
+
+
+def test_a_follower_on_its_target_has_theta_of_the_horizontal():
+    # r = 0: the law gives no direction (e_r = 0, so cos(theta) = 0, theta = pi/2) and no
+    # velocity; the distance bound rho''' is broken at once
+    compiled, reference = both(
+        scenario([follower()], [(1.0, 2.0, 3.0), (1.0, 2.0, 3.0)], duration=0.02), [-1, 0]
+    )
+    for result in (compiled, reference):
+        assert result.distances[0, 1] == 0.0 and result.theta[0, 1] == pytest.approx(math.pi / 2)
+        np.testing.assert_array_equal(result.velocities[0, 1], 0.0)
+        assert result.violations["distance"] == Violation(0.0, 1, 0.0)
