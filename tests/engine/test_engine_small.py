@@ -133,3 +133,29 @@ def test_a_follower_not_sensed_at_the_start_does_not_hide_the_others():
     for result in (sn.simulate(scenario), simulate_reference(scenario)):
         assert result.targets[2] == 0
         assert result.t_select[2] == pytest.approx(2.0 / 3.0, abs=1e-12)
+
+
+OFFSETS = [
+    (x, y, z) for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1) if (x, y, z) != (0, 0, 0)
+]
+
+
+@pytest.mark.parametrize("offset", OFFSETS)
+def test_a_crossing_in_each_neighbouring_grid_cell_is_seen(offset):
+    # The selection grid's cells are rho = 9 m wide. The leader sits 0.1 m inside the side of
+    # its cell facing `offset`, and a resting follower 7.02 m away in that direction, in the
+    # neighbouring cell; the leader moves 0.05 m per step toward it and crosses its
+    # rho' = 7 at 0.4 of the first step.
+    o = np.array(offset, dtype=float)
+    u = o / np.linalg.norm(o)
+    leader = np.full(3, 4.5) + 4.4 * o
+    follower = leader + 7.02 * u
+    assert tuple(np.floor(follower / 9.0).astype(int)) == offset
+    path = sn.from_segments(leader, 1.0, [(10.0, u)])
+    scenario = sn.Scenario(
+        followers=(F9,), positions=np.array([leader, follower]), leader=path, dt=0.05,
+        duration=0.1, record_every=1, allow_unsafe=True,
+    )  # fmt: skip
+    result = sn.simulate(scenario)
+    assert result.targets[1] == 0
+    assert result.t_select[1] == pytest.approx(0.02, abs=1e-9)
