@@ -182,3 +182,14 @@ def test_results_of_an_older_sweep_are_still_read(tmp_path):
     assert parts_folder(tmp_path) == tmp_path / LEGACY_RESULTS
     (tmp_path / LEGACY_RESULTS).rmdir()
     assert parts_folder(tmp_path).name == "runs"
+
+
+def test_a_sweep_begun_with_the_old_ids_is_not_resumed(tmp_path):
+    import json
+
+    from swarmnav.studies.store import FORMAT, MANIFEST, SweepStore
+
+    manifest = {"format": FORMAT, "sweep": {}, "base": {}}
+    (tmp_path / MANIFEST).write_text(json.dumps({**manifest, "format": 1}))
+    with pytest.raises(SweepError, match="different sweep"):
+        SweepStore(tmp_path, manifest)

@@ -29,8 +29,10 @@ from .sweep import Sweep
 
 MANIFEST, RESULTS, LOCK = "sweep.json", "runs", ".lock"
 LEGACY_RESULTS = "results.parquet"
-"""What :data:`RESULTS` was called before: still read, and resumed in place."""
-FORMAT = 1
+"""What :data:`RESULTS` was called before (format 1): still read by :func:`load_sweep`."""
+FORMAT = 2
+"""2: run ids p003-r1 and the parts in runs/ (1: hashed ids, results.parquet/). A sweep begun
+with format 1 is not resumed (its ids would not match); load_sweep still reads it."""
 IDENTITY_DTYPES = {"run_id": "string", "point": "int64", "repeat": "int64", "seed": "int64"}
 STATUS_DTYPES = {"status": "string", "error": "string"}
 TIMING_DTYPES = {"run_time_s": "float64", "worker": "string"}
