@@ -9,6 +9,7 @@ import pytest
 from helpers import run_main
 
 import swarmnav
+from swarmnav.cli import analysis, run, studies  # noqa: F401  (importing registers the commands)
 from swarmnav.cli.app import app
 from swarmnav.scenario.scenario import parse_scenario
 

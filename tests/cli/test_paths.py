@@ -21,6 +21,7 @@ from helpers import run_cli, table_1_row
 
 import swarmnav
 from swarmnav.util.toml import dumps as to_toml
+from swarmnav.viz.figures import FIGURES
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE_SCENARIOS = sorted((ROOT / "examples").glob("*.toml"))
@@ -134,7 +135,7 @@ def test_view_plot_export_and_animate_a_streamed_run(work: dict[str, Any]) -> No
     for proc in procs.values():
         assert_clean(proc)
     assert "swarm-data" in (out / "viewer.html").read_text(encoding="utf-8")
-    assert len(list(out.glob("fig*.svg"))) == 6
+    assert len(list(out.glob("fig*.svg"))) == len(FIGURES)
     assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []  # nothing staged
     frames = pd.read_parquet(out / "frames.parquet")
     result = swarmnav.load_run(out)
