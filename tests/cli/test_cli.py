@@ -520,7 +520,7 @@ def test_empty_waypoints_are_refused(bad: dict[str, Any]) -> None:
     """``waypoints = []`` would leave the leader standing still: bad input."""
     proc, path, out = bad["empty_waypoints"]
     line = assert_one_line_error(proc, str(path), "leader.waypoints")
-    assert "at least 1 item" in line
+    assert line.endswith("leader.waypoints: must have at least 1 item (got [])")
     assert not out.exists()
 
 

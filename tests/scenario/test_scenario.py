@@ -402,7 +402,7 @@ def test_an_empty_leader_path_is_refused(key: str) -> None:
     with pytest.raises(ScenarioError) as caught:
         scenario_from_dict(data, SOURCE)
     assert caught.value.field == f"leader.{key}"
-    assert caught.value.rule == "must have at least 1 item(s) (got [])"
+    assert caught.value.rule == "must have at least 1 item (got [])"
 
 
 # --- the leader ----------------------------------------------------------------------------

@@ -102,8 +102,12 @@ def _rule(error: dict[str, Any], model: type[BaseModel]) -> str:
         return "required key is missing"
     if kind == "extra_forbidden":
         return unknown_key(error["loc"][-1], keys_at(model, error["loc"][:-1]))
-    if kind in _PLAIN:
-        message = _PLAIN[kind].format(**error.get("ctx", {}))
+    if kind in ("too_short", "too_long"):
+        bound = error["ctx"]["min_length" if kind == "too_short" else "max_length"]
+        message = f"must have at {'least' if kind == 'too_short' else 'most'} {bound} item"
+        message += "" if bound == 1 else "s"
+    elif kind in _PLAIN:
+        message = _PLAIN[kind]
     else:
         message = error["msg"][0].lower() + error["msg"][1:]
     if "input" in error and kind != "value_error":
@@ -116,8 +120,6 @@ _PLAIN = {
     "model_attributes_type": "must be a table",
     "dict_type": "must be a table",
     "list_type": "must be a list",
-    "too_short": "must have at least {min_length} item(s)",
-    "too_long": "must have at most {max_length} item(s)",
 }
 """Pydantic's messages that would name its internals, in a file's words."""
 
