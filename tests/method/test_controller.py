@@ -2,17 +2,23 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+from helpers import changed
 
 import swarmnav as sn
 from swarmnav.method.controller import FollowerController
+from swarmnav.scenario.scenario import scenario_dict, scenario_from_dict
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def fly_controllers(scenario: sn.Scenario, steps: int) -> dict[str, np.ndarray]:
     """Explicit Euler over a swarm of independent controllers, each fed only what it senses."""
     robots = [
-        FollowerController(f, robot_id=i, seed=scenario.seed)
+        FollowerController(f, robot_id=i, seed=scenario.seed, gains=scenario.gains)
         for i, f in enumerate(scenario.followers, start=1)
     ]
     pos = scenario.positions.copy()
@@ -36,6 +42,18 @@ def fly_controllers(scenario: sn.Scenario, steps: int) -> dict[str, np.ndarray]:
         "targets": np.array(targets),
         "t_select": np.array(t_select),
     }
+
+
+def test_controllers_match_engine_with_the_corrected_gains():
+    # the Theorem 4 counterexample, flown with the corrected gains: robot and engine agree
+    data, source = scenario_dict(EXAMPLES / "theorem4_counterexample.toml")
+    data = changed(data, ("method",), {"gains": "corrected"})
+    scenario = scenario_from_dict(data, source)
+    assert scenario.gains == "corrected"
+    engine = sn.simulate(scenario)
+    robots = fly_controllers(scenario, scenario.steps)
+    np.testing.assert_allclose(robots["positions"], engine.positions, rtol=0, atol=1e-9)
+    assert engine.max_accel_ratio[1] <= 1.0
 
 
 @pytest.mark.slow

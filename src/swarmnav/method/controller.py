@@ -25,6 +25,9 @@ class FollowerController:
         cross its spheres at the same instant.
     seed : int
         Seed of that choice.
+    gains : {"paper", "corrected"}
+        The gains of eq. 9 as printed (default) or corrected for Theorem 4; use the same as the
+        scenario's ``[method] gains``.
 
     State: ``target`` (id of the agent followed, ``None`` until selected), ``u_prime``
     (``U'``, m/s), ``t_select`` (s, interpolated crossing instant, ``None`` until selected).
@@ -35,8 +38,11 @@ class FollowerController:
     returned velocity command is in that frame.
     """
 
-    def __init__(self, follower: Follower, robot_id: int = 0, seed: int = 0) -> None:
+    def __init__(
+        self, follower: Follower, robot_id: int = 0, seed: int = 0, gains: str = "paper"
+    ) -> None:
         self.follower = follower
+        self.gains = gains
         self.robot_id = int(robot_id)
         self.seed = int(seed)
         self.target: Hashable | None = None
@@ -68,7 +74,11 @@ class FollowerController:
             return np.zeros(3)
         self.target_lost = False
         velocity, self.u_prime = control_law(
-            self.follower, np.asarray(sensed[self.target], dtype=float), self.u_prime, up
+            self.follower,
+            np.asarray(sensed[self.target], dtype=float),
+            self.u_prime,
+            up,
+            self.gains,
         )
         return velocity
 

@@ -94,6 +94,7 @@ def control_law(
     displacement: ArrayLike,
     u_prime: float,
     up: ArrayLike | None = None,
+    gains: str = "paper",
 ) -> tuple[np.ndarray, float]:
     """Velocity command of one follower (eqs. 3-8).
 
@@ -108,6 +109,9 @@ def control_law(
     up : array_like, shape (3,), optional
         The "up" direction ``e_z`` in the frame of ``displacement`` (normalised here);
         default ``(0, 0, 1)``.
+    gains : {"paper", "corrected"}
+        The gains of eq. 9 as printed, or the corrected ones that keep Theorem 4 whatever
+        ``min_radius`` (docs/method.md); a scenario's ``[method] gains``.
 
     Returns
     -------
@@ -120,7 +124,7 @@ def control_law(
     if not math.isfinite(u_prime) or u_prime < 0:
         raise ValueError(f"u_prime must be a finite number >= 0 (got {u_prime!r})")
     up_unit = E_Z if up is None else _unit(_vector(up, "up"))
-    g = follower.gains
+    g = follower.gains if gains == "paper" else follower.gains_for(gains)
     velocity, new_u_prime, _, _ = law_terms(
         follower.outer_radius,
         follower.inner_radius,
