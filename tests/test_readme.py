@@ -24,6 +24,8 @@ NOT_EXECUTED = {
     "make test": "runs this whole test suite",
     "python benchmarks/bench_scale.py": "times swarms of up to 100,000 followers (minutes)",
     "python benchmarks/bench_engine.py": "times the NumPy reference engine (about 30 s)",
+    "python benchmarks/bench_metrics.py": "times the swarm metrics on swarms of up to 100,000",
+    "python benchmarks/bench_startup.py": "times cold and cached start-up in fresh processes",
 }
 """Commands of the README's sh blocks that the test does not run, and why."""
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 from helpers import run_cli, table_1_row
 
+from swarmnav.studies.store import parts_folder
 from swarmnav.util.toml import dumps as to_toml
 
 
@@ -55,7 +56,7 @@ def test_a_truncated_trajectory(folders: Path, tmp_path: Path, command: str, kin
 def test_a_damaged_sweep_part(folders: Path, tmp_path: Path) -> None:
     damaged = tmp_path / "results"
     shutil.copytree(folders / "results", damaged)
-    part = next((damaged / "results.parquet").glob("part-*.parquet"))
+    part = next(parts_folder(damaged).glob("part-*.parquet"))
     part.write_bytes(part.read_bytes()[:100])
     for args in (("summarize", damaged), ("sweep", folders / "sweep.toml", "--out", damaged)):
         line = one_line_error(run_cli(*args), str(part))

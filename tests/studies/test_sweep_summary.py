@@ -167,7 +167,7 @@ def test_a_second_store_is_refused_and_the_lock_file_goes_with_the_first(tmp_pat
     manifest = {"format": 1, "sweep": {}, "base": {}}
     with SweepStore(tmp_path, manifest):
         assert (tmp_path / LOCK).exists()
-        with pytest.raises(SweepError, match="another sweep is writing here"):
+        with pytest.raises(SweepError, match=r"another sweep( \(process \d+\))? is writing here"):
             SweepStore(tmp_path, manifest)
     assert not (tmp_path / LOCK).exists()
     with SweepStore(tmp_path, manifest):  # free again
