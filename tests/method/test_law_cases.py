@@ -6,7 +6,6 @@ case with the same weight, for the plain law and the compiled kernel alike."""
 from __future__ import annotations
 
 import math
-from collections import Counter
 
 import numpy as np
 import pytest
@@ -187,10 +186,10 @@ def test_tangential_term_either_side_of_each_boundary_by_hand(f):
 
 
 @st.composite
-def law_states(draw):
-    """``(case, follower, r, theta, phi, U')``: the case first, uniformly, then a distance
-    inside it, so cases (a)-(e) come with equal weight."""
-    case = draw(st.sampled_from(CASES))
+def law_states(draw, case: str):
+    """``(follower, r, theta, phi, U')`` with ``r`` inside case ``case`` of the law. The
+    property test below runs once per case with the same number of examples, so cases
+    (a)-(e) are drawn with exactly the same weight."""
     f = draw(st.sampled_from(FOLLOWERS))
     u_prime = draw(st.floats(0.05, 1.0)) * hand_gains(f)["V"]
     ends = boundaries(f, u_prime)
@@ -205,26 +204,12 @@ def law_states(draw):
     r = draw(st.floats(low, high, exclude_min=case != "a", exclude_max=case in "bcd"))
     theta = draw(st.floats(0.05, math.pi - 0.05))
     phi = draw(st.floats(-math.pi, math.pi))
-    return case, f, r, theta, phi, u_prime
+    return f, r, theta, phi, u_prime
 
 
-@settings(max_examples=300, deadline=None)
-@given(law_states())
-def test_every_case_matches_the_method(state):
-    case, f, r, theta, phi, u_prime = state
+@pytest.mark.parametrize("case", CASES)
+@settings(max_examples=80, deadline=None)
+@given(data=st.data())
+def test_every_case_matches_the_method(case, data):
+    f, r, theta, phi, u_prime = data.draw(law_states(case))
     assert assert_law(f, r, theta, phi, u_prime) == case
-
-
-def test_the_strategy_draws_every_case_with_similar_weight():
-    seen: Counter[str] = Counter()
-
-    @settings(max_examples=500, deadline=None, derandomize=True, database=None)
-    @given(law_states())
-    def draw(state):
-        seen[state[0]] += 1
-
-    draw()
-    total = sum(seen.values())
-    assert set(seen) == set(CASES)
-    # 100 each if exactly uniform; Hypothesis's own search skews its draws a little
-    assert all(0.1 <= seen[c] / total <= 0.3 for c in CASES), seen
