@@ -8,7 +8,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
-from helpers import TABLE_1
+from helpers import TABLE_1, table_1_row
 
 from swarmnav.method.parameters import (
     A_IN,
@@ -250,3 +250,12 @@ def test_boundaries_of_k_and_sigma_accepted() -> None:
 )
 def test_non_finite_or_non_number_rejected(field: str, bad: object) -> None:
     assert_rejected(field, **{field: bad})
+
+
+def test_a_subnormal_min_radius_is_refused_by_name():
+    # x = (rho'' - rho''')/rho''' of Theorem 4 would overflow; found by the fuzz suite
+    with pytest.raises(ParameterError) as caught:
+        Follower(**{**table_1_row(1), "min_radius": 5e-324})
+    assert caught.value.field == "min_radius"
+    assert "x = (rho'' - rho''') / rho''' overflows" in caught.value.rule
+    Follower(**{**table_1_row(1), "min_radius": 1e-300})  # small but x stays finite

@@ -47,7 +47,9 @@ def run(
     force: Annotated[
         bool,
         typer.Option(
-            "--force", help="Replace OUT even when it holds files that are not a swarmnav run."
+            "--force",
+            **FLAG,
+            help="Replace OUT even when it holds files that are not a swarmnav run.",
         ),
     ] = False,
 ) -> None:

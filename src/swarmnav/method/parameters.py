@@ -187,6 +187,8 @@ def _gain_checks(columns: Mapping[str, np.ndarray]) -> list[Check]:
         band = 2.0 * gains["l"] / (columns["outer_radius"] - columns["inner_radius"])
         quantities = {"h": gains["h"], "V": gains["V"], "V²": gains["V"] ** 2}
         quantities |= {"a": gains["a"], "a'": gains["a_inner"], "l": gains["l"], "band": band}
+        depth = columns["inner_radius"] - columns["min_radius"]
+        quantities["x"] = depth / columns["min_radius"]  # of Theorem 4 (method/theorems.py)
     speed_limited = columns["max_speed"] <= gains["V"]
     blame = {
         "h": np.where(
@@ -200,10 +202,15 @@ def _gain_checks(columns: Mapping[str, np.ndarray]) -> list[Check]:
         "a'": np.full(len(gains["h"]), "min_radius"),
         "l": np.full(len(gains["h"]), "inner_radius"),
         "band": np.full(len(gains["h"]), "inner_radius"),
+        "x": np.full(len(gains["h"]), "min_radius"),
     }
     checks: list[Check] = []
     for name, values in quantities.items():
-        symbol = {"band": "the band gain 2 l / (rho' - rho'')", "V²": "V"}.get(name, name)
+        symbol = {
+            "band": "the band gain 2 l / (rho' - rho'')",
+            "V²": "V",
+            "x": "x = (rho'' - rho''') / rho'''",
+        }.get(name, name)
         for bad, rule in (
             (~(values >= _TINY), f"too small, {symbol} underflows"),
             (~(values <= 1.0 / _TINY), f"too large, {symbol} overflows"),

@@ -18,6 +18,8 @@ paper's gains (``V`` limited by ``A``, ``h = rho'' - rho'''``, ``w = V``) that i
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 THRESHOLD_X = 8.284094940874926
@@ -29,8 +31,9 @@ def turn_factor(q: np.ndarray | float) -> np.ndarray:
     """``g(q) = sup_phi sqrt((cos(phi) + 1)^2 + q^2 sin(phi)^2)``: ``q^2 / sqrt(q^2 - 1)`` for
     ``q >= sqrt(2)``, else 2 (dimensionless; ``q`` is the inner band's depth over the closest
     distance)."""
-    q2 = np.asarray(q, dtype=float) ** 2
-    return np.where(q2 >= 2.0, q2 / np.sqrt(np.maximum(q2 - 1.0, 1.0)), 2.0)
+    q = np.maximum(np.asarray(q, dtype=float), math.sqrt(2.0))
+    inverse = 1.0 / q  # q^2 / sqrt(q^2 - 1) = q / sqrt(1 - 1/q^2), never squaring q
+    return np.where(q > math.sqrt(2.0), q / np.sqrt(1.0 - inverse * inverse), 2.0)
 
 
 def inner_accel_sup(
@@ -50,7 +53,7 @@ def inner_accel_sup(
     depth = inner - low
     w = V if target_speed is None else np.minimum(target_speed, V)
     reach = depth * w / V  # w / a'
-    q = reach / (inner - reach)
+    q = reach / (low + (depth - reach))  # over the closest distance rho'' - reach, unrounded
     return V * w / (depth * accel) * turn_factor(q)
 
 
