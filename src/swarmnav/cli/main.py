@@ -7,12 +7,12 @@ Only the standard library is imported before the signal handlers are in place, s
 from __future__ import annotations
 
 import os
-import signal
 import sys
 import traceback
 import warnings
 
 from ..util.errors import Terminated
+from ..util.interrupts import listen, raise_if_interrupted, stop_listening
 
 DEBUG_FLAG = "--debug"
 """Anywhere on the command line (before ``--``): print the traceback of an internal error."""
@@ -20,13 +20,14 @@ DEBUG_FLAG = "--debug"
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``swarmnav`` script; exits with one of the statuses of :mod:`.app`."""
-    previous = signal.signal(signal.SIGTERM, _terminated)
+    previous = listen()
     args, debug = _debug_flag(list(sys.argv[1:] if argv is None else argv))
     try:
         with warnings.catch_warnings():
             if not debug:
                 warnings.simplefilter("ignore")  # a warning is a bug to fix, not a message
             status = _run(args)
+            raise_if_interrupted()  # a signal whose exception Python swallowed
     except KeyboardInterrupt as error:  # Ctrl-C, or SIGTERM as Terminated
         raise SystemExit(_interrupted(error)) from None
     except SystemExit:
@@ -34,7 +35,7 @@ def main(argv: list[str] | None = None) -> None:
     except BaseException as error:  # anything else is a bug in swarmnav
         raise SystemExit(_internal(error, debug)) from None
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        stop_listening(previous)
     raise SystemExit(status if isinstance(status, int) else 0)
 
 
@@ -68,10 +69,6 @@ def _run(args: list[str]) -> object:
     except MemoryError:
         fail("not enough memory for this input (make it smaller)")
     return None
-
-
-def _terminated(signum: int, frame: object) -> None:
-    raise Terminated
 
 
 def _interrupted(error: BaseException) -> int:

@@ -19,6 +19,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from ..util.errors import RunError
+from ..util.interrupts import raise_if_interrupted
 from ..util.lock import Busy, acquire, release
 
 RUN_FILES = ("report.json", "trajectory.npz", "trajectory.h5")
@@ -92,6 +93,7 @@ def staged_files(folder: Path) -> Iterator[Path]:
     try:
         yield staging
         with _signals_held():
+            raise_if_interrupted()
             for path in sorted(staging.iterdir()):
                 os.replace(path, Path(folder) / path.name)
     finally:
@@ -122,6 +124,7 @@ def _remove_leftovers(out: Path) -> None:
 def _swap(staging: Path, out: Path) -> None:
     """Rename ``staging`` onto ``out`` (the earlier folder removed), uninterruptibly."""
     with _signals_held():
+        raise_if_interrupted()  # one Python swallowed must not let this run replace the last
         if out.exists():
             old = out.parent / f".{out.name}.{os.getpid()}.old"
             os.rename(out, old)
