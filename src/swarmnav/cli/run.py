@@ -13,6 +13,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..method.guarantees import LIMIT
+from ..method.margins import margins, robust_leader_speed
 from ..method.parameters import (
     GAINS,
     parameter_table,
@@ -112,15 +113,34 @@ def check(
     as_json: Annotated[
         bool, typer.Option("--json", **FLAG, help="One JSON object on stdout.")
     ] = False,
+    margin: Annotated[
+        float | None,
+        typer.Option(
+            "--margin",
+            min=0.0,
+            metavar="M",
+            help="Also give the fastest leader speed that leaves every follower M metres from "
+            "both of its distance bounds (Theorem 1).",
+        ),
+    ] = None,
 ) -> None:
-    """Validate SCENARIO only: the leader bound (under both gains), each follower's gains and
-    Theorem 4, Assumption 1, reachability from the leader and the largest stable dt.
+    """Validate SCENARIO only: the leader bound (under both gains), each follower's gains,
+    Theorem 1's margins and Theorem 4, Assumption 1, reachability and the largest stable dt.
 
-    Exit status 0 when `run` would accept it, 2 when not (every problem is listed as well).
+    Exit status 0 when `run` would accept it, 2 when not (every problem is listed as well),
+    and 2 when no leader speed leaves the --margin asked for.
     """
     sc = load_scenario(scenario, check_placement=False)
     problems = assumption1_problems(sc.positions, sc.followers, sc.table)
     summary = _check_summary(sc, problems)
+    if margin is not None:
+        summary["robust_leader_speed"] = robust_leader_speed(sc.followers, margin, sc.gains)
+        if summary["robust_leader_speed"] is None:
+            smallest = min(f.gains_for(sc.gains).h for f in sc.followers)
+            fail(
+                f"--margin {margin:g}: no leader speed leaves it to every follower (it must be "
+                f"below the smallest h = min(rho - rho', rho'' - rho''') = {smallest:.6g} m)"
+            )
     if as_json:
         print(json.dumps(summary, indent=2))
     else:
@@ -242,7 +262,7 @@ def _check_summary(sc: Scenario, problems: list[str]) -> dict[str, Any]:
         "max_stable_dt": table_max_stable_dt(sc.table),
         "steps": sc.steps,
         "placement_generated": sc.placement_generated,
-        "followers": [_follower_entry(sc, i) for i in range(1, sc.n + 1)],
+        "followers": _follower_entries(sc),
         "assumption1": {
             "ok": not problems,
             "problems": problems,
@@ -252,12 +272,23 @@ def _check_summary(sc: Scenario, problems: list[str]) -> dict[str, Any]:
     }
 
 
-def _follower_entry(sc: Scenario, number: int) -> dict[str, Any]:
-    """Follower ``number``'s gains (those in use) and Theorem 4 for its parameters."""
-    sup = float(sc.theorem4_sup[number - 1])
-    gains = sc.followers[number - 1].gains_for(sc.gains)
-    theorem4 = {"holds": sup <= LIMIT, "sup_accel_ratio": sup}
-    return {"number": number, **vars(gains), "theorem4": theorem4}
+def _follower_entries(sc: Scenario) -> list[dict[str, Any]]:
+    """Each follower's gains (those in use), Theorem 1's margins (m) at the scenario's leader
+    speed, and Theorem 4 for its parameters."""
+    kept = margins(sc.followers, sc.leader_speed, sc.gains)
+    entries = []
+    for number, follower in enumerate(sc.followers, start=1):
+        sup = float(sc.theorem4_sup[number - 1])
+        entries.append(
+            {
+                "number": number,
+                **vars(follower.gains_for(sc.gains)),
+                "margin_outer": float(kept["margin_outer"][number - 1]),
+                "margin_inner": float(kept["margin_inner"][number - 1]),
+                "theorem4": {"holds": sup <= LIMIT, "sup_accel_ratio": sup},
+            }
+        )
+    return entries
 
 
 def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
@@ -278,8 +309,21 @@ def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
         f"max_stable_dt = 1 / max_i max(a_i, a'_i) = {summary['max_stable_dt']:.6g} s "
         f"(dt = {sc.dt:g} s)"
     )
+    if "robust_leader_speed" in summary:
+        console.print(
+            f"robust leader speed (every follower kept this far from its bounds, Theorem 1): "
+            f"{summary['robust_leader_speed']:.6g} m/s"
+        )
     table = Table(
-        "follower", "h [m]", "V [m/s]", "a [1/s]", "a' [1/s]", "l [-]", "Thm 4 sup |du/dt|/A [-]"
+        "follower",
+        "h [m]",
+        "V [m/s]",
+        "a [1/s]",
+        "a' [1/s]",
+        "l [-]",
+        "margin out [m]",
+        "margin in [m]",
+        "Thm 4 sup |du/dt|/A [-]",
     )
     for entry in summary["followers"][:SUMMARY_ROWS]:
         theorem4 = entry["theorem4"]
@@ -287,6 +331,7 @@ def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
         table.add_row(
             str(entry["number"]),
             *(f"{entry[key]:.6g}" for key in ("h", "V", "a", "a_inner", "l")),
+            *(f"{entry[key]:.4g}" for key in ("margin_outer", "margin_inner")),
             sup if theorem4["holds"] else f"[red]{sup} (fails)[/]",
         )
     console.print(table)

@@ -23,22 +23,28 @@ import numpy as np
 from .parameters import Follower
 
 
-def margins(followers: Sequence[Follower], leader_speed: float) -> dict[str, np.ndarray]:
+def margins(
+    followers: Sequence[Follower], leader_speed: float, gains: str = "paper"
+) -> dict[str, np.ndarray]:
     """``margin_outer`` and ``margin_inner`` (m) of each follower at ``leader_speed`` (m/s),
-    arrays over followers (index 0 is follower 1). Negative where ``leader_speed > V_i``:
-    the theorem then bounds nothing."""
-    share = 1.0 - leader_speed / np.array([f.gains.V for f in followers])
+    arrays over followers (index 0 is follower 1), under ``gains`` (a scenario's
+    ``[method] gains``). Negative where ``leader_speed > V_i``: the theorem then bounds
+    nothing."""
+    share = 1.0 - leader_speed / np.array([f.gains_for(gains).V for f in followers])
     outer = np.array([f.sensing_radius - f.outer_radius for f in followers])
     inner = np.array([f.inner_radius - f.min_radius for f in followers])
     return {"margin_outer": outer * share, "margin_inner": inner * share}
 
 
-def robust_leader_speed(followers: Sequence[Follower], margin: float) -> float | None:
+def robust_leader_speed(
+    followers: Sequence[Follower], margin: float, gains: str = "paper"
+) -> float | None:
     """The fastest leader speed (m/s) that leaves at least ``margin`` metres between every
     follower and both of its distance bounds, ``min_i V_i (1 - margin / h_i)``; None when no
     positive speed does (``margin >= h_i`` for some follower). ``margin`` must be >= 0."""
     if not margin >= 0.0:
         raise ValueError(f"margin must be a number >= 0 (got {margin!r})")
-    speeds = [f.gains.V * (1.0 - margin / f.gains.h) for f in followers]
+    derived = [f.gains_for(gains) for f in followers]
+    speeds = [g.V * (1.0 - margin / g.h) for g in derived]
     fastest = min(speeds)
     return float(fastest) if fastest > 0.0 else None
