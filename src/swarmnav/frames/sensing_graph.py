@@ -61,16 +61,8 @@ def _mutual_graph(pos, rho, inv_cell, keep):
     seen = np.empty(27, dtype=np.int64)
     for i in range(count):
         cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
-        visited = 0
-        for q in range(27):
-            b = grid.neighbour_bucket(cx, cy, cz, q, mask)
-            repeat = False
-            for v in range(visited):
-                repeat = repeat or seen[v] == b
-            if repeat:
-                continue
-            seen[visited] = b
-            visited += 1
+        for v in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, seen)):
+            b = seen[v]
             for k in range(starts[b], starts[b + 1]):
                 j = items[k]
                 if j <= i:

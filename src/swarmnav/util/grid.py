@@ -72,3 +72,21 @@ def neighbour_bucket(cx, cy, cz, q, mask):
     """Bucket of the ``q``-th (0..26) of the 27 cells around cell ``(cx, cy, cz)``. Two
     cells may share a bucket, so a query can meet an agent twice; callers allow for it."""
     return bucket(cx + q // 9 - 1, cy + (q // 3) % 3 - 1, cz + q % 3 - 1, mask)
+
+
+@njit(cache=True)
+def distinct_neighbour_buckets(cx, cy, cz, mask, out):
+    """The distinct buckets of the 27 cells around cell ``(cx, cy, cz)``, written to
+    ``out[:count]`` (an int64 array of 27); returns ``count``. Cells share a bucket when the
+    table has fewer buckets than there are cells around, and a bucket visited twice would list
+    its agents twice."""
+    count = 0
+    for q in range(27):
+        b = neighbour_bucket(cx, cy, cz, q, mask)
+        repeat = False
+        for v in range(count):
+            repeat = repeat or out[v] == b
+        if not repeat:
+            out[count] = b
+            count += 1
+    return count
