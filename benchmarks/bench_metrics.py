@@ -20,13 +20,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import time
 from pathlib import Path
 
-import numba
 import numpy as np
+from machine import describe
 
 import swarmnav as sn
 from swarmnav.engine import driver
@@ -147,16 +146,7 @@ def main() -> None:
                 f"{100 * row['in_run_share']:.1f} % |",
                 flush=True,
             )
-    machine = {
-        "machine": platform.machine(),
-        "processor": platform.processor(),
-        "cpus": os.cpu_count(),
-        "python": platform.python_version(),
-        "numba": numba.__version__,
-        "numba_threads": numba.get_num_threads(),
-        "repeats": args.repeats,
-        "statistic": "median of interleaved runs",
-    }
+    machine = describe(repeats=args.repeats, statistic="median of interleaved runs")
     print(machine)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"machine": machine, "rows": rows}, indent=2) + "\n")

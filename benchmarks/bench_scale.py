@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import resource
 import subprocess
 import sys
@@ -29,6 +28,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from machine import describe
 
 import swarmnav as sn
 from swarmnav.engine.reference import simulate_reference
@@ -169,13 +169,7 @@ def main() -> None:
         f"{memory['memory_duration_s']:g} s at dt = {memory['memory_dt_s']:g} s, "
         f"{memory['memory_frames']} frames streamed ({memory['memory_wall_s']:.0f} s)"
     )
-    machine = {
-        "machine": platform.machine(),
-        "processor": platform.processor(),
-        "cpus": os.cpu_count(),
-        "python": platform.python_version(),
-        "numba": numba.__version__,
-    }
+    machine = describe()
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(
         json.dumps({"machine": machine, "sizes": rows, **starts, **memory}, indent=2) + "\n"

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import resource
 import statistics
 import subprocess
@@ -24,6 +22,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from machine import describe
 
 START = (
     "import swarmnav as sn; sc = sn.load_scenario('paper');"
@@ -108,15 +108,10 @@ def main() -> None:
     }
     for name, label in labels.items():
         print(f"{label}: wall {medians[name]['wall']:.2f} s, CPU {medians[name]['cpu']:.2f} s")
-    machine = {
-        "machine": platform.machine(),
-        "processor": platform.processor(),
-        "cpus": os.cpu_count(),
-        "python": platform.python_version(),
-        "swarmnav": sn.__version__,
-        "load_average": os.getloadavg(),
-        "statistic": f"median of {args.repeats} interleaved fresh processes",
-    }
+    machine = describe(
+        swarmnav=sn.__version__,
+        statistic=f"median of {args.repeats} interleaved fresh processes",
+    )
     print(machine)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(

@@ -58,19 +58,8 @@ def _swarm(scenario: Scenario) -> _Swarm:
     """Gains of eq. 9 and the bound of eq. 2, from the parameters alone (docs/method.md);
     with ``gains = "corrected"``, ``V`` is also capped at ``sqrt(A (rho'' - rho''') / g(x))``,
     ``x = (rho'' - rho''') / rho'''`` (docs/method.md, "Corrected gains")."""
-    raw = {
-        name: np.array([np.nan] + [getattr(f, name) for f in scenario.followers])
-        for name in (
-            "sensing_radius",
-            "outer_radius",
-            "inner_radius",
-            "min_radius",
-            "max_speed",
-            "max_accel",
-            "k",
-            "sigma",
-        )
-    }
+    rows = [f.as_dict() for f in scenario.followers]  # the eight parameters by name
+    raw = {name: np.array([np.nan, *(row[name] for row in rows)]) for name in rows[0]}
     rho, outer = raw["sensing_radius"], raw["outer_radius"]
     inner, low = raw["inner_radius"], raw["min_radius"]
     accel = raw["max_accel"]

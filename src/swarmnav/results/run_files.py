@@ -27,20 +27,25 @@ from .result import SimulationResult, Violation
 GAIN_NAMES = ("h", "V", "a", "a_inner", "l")
 
 
+RESULT_ARRAYS = (
+    *FRAME_FIELDS,
+    "targets",
+    "t_select",
+    "max_distance_ratio",
+    "min_distance",
+    "max_speed_ratio",
+    "max_accel_ratio",
+)
+"""The result's arrays, saved and read back under their own names (frames first)."""
+
+
 def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
     """What ``trajectory.npz`` holds. Agent axes: 0 is the leader, ``i`` follower ``i``."""
     sc = result.scenario
     table = sc.table[1:]
     gains = gain_columns(dict(zip(PARAMETER_NAMES, table[:, :8].T, strict=True)), sc.gains)
     return {
-        "times": result.times,
-        "positions": result.positions,
-        "velocities": result.velocities,
-        "distances": result.distances,
-        "theta": result.theta,
-        "accel_peak_ratio": result.accel_peak_ratio,
-        "targets": result.targets,
-        "t_select": result.t_select,
+        **{name: getattr(result, name) for name in RESULT_ARRAYS},
         "parameter_names": np.array(PARAMETER_NAMES),
         "parameters": table[:, :8],
         "gain_names": np.array(GAIN_NAMES),
@@ -61,10 +66,6 @@ def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
         "placement_generated": np.bool_(sc.placement_generated),
         "source": np.array(sc.source),
         "description": np.array(sc.description),
-        "max_distance_ratio": result.max_distance_ratio,
-        "min_distance": result.min_distance,
-        "max_speed_ratio": result.max_speed_ratio,
-        "max_accel_ratio": result.max_accel_ratio,
         "violation_names": np.array(list(result.violations)),
         "violations": np.array([_violation_row(v) for v in result.violations.values()]),
         "wall_time": np.float64(result.wall_time),
@@ -111,18 +112,7 @@ def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
     }
     return SimulationResult(
         scenario=scenario,
-        times=data["times"],
-        positions=data["positions"],
-        velocities=data["velocities"],
-        distances=data["distances"],
-        theta=data["theta"],
-        accel_peak_ratio=data["accel_peak_ratio"],
-        targets=data["targets"],
-        t_select=data["t_select"],
-        max_distance_ratio=data["max_distance_ratio"],
-        min_distance=data["min_distance"],
-        max_speed_ratio=data["max_speed_ratio"],
-        max_accel_ratio=data["max_accel_ratio"],
+        **{name: data[name] for name in RESULT_ARRAYS},
         violations=violations,
         **{name: np.asarray(data[name]) for name in METRIC_NAMES if name in data},
         wall_time=float(data["wall_time"]),
