@@ -132,3 +132,29 @@ def test_corrected_gains_run_holds(results):
     assert report["gains"] == "corrected"
     assert report["guarantees_apply"] is True
     assert all(entry["held"] for entry in report["guarantees"].values())
+
+
+def test_a_swarm_tables_bad_placement_is_named_by_the_table(tmp_path):
+    # the leader inside follower 1's inner sphere: check and run both name the table
+    from helpers import run_cli as cli
+    from helpers import table_1_row as row
+
+    header = ",".join([*row(1), "x", "y", "z"])
+    cells = [",".join(str(v) for v in [*row(1).values(), 1.0, 0.0, 0.0])]
+    cells.append(",".join(str(v) for v in [*row(2).values(), 5.0, 0.0, 0.0]))
+    (tmp_path / "swarm.csv").write_text("\n".join([header, *cells]) + "\n")
+    (tmp_path / "fleet.toml").write_text(
+        "[simulation]\ndt = 0.01\nduration = 1.0\n[leader]\nposition = [0.0, 0.0, 0.0]\n"
+        "segments = [{ until = 1.0, direction = [1.0, 0.0, 0.0] }]\n"
+        '[followers]\nfile = "swarm.csv"\n'
+    )
+    for command in ("check", "run"):
+        args = [command, tmp_path / "fleet.toml"] + (
+            ["--out", tmp_path / "out"] * (command == "run")
+        )
+        done = cli(*args)
+        assert done.returncode == 2, done.stderr
+        line = done.stderr.strip().splitlines()[-1]
+        assert line.startswith(f"swarmnav: error: {tmp_path / 'swarm.csv'}: followers:"), line
+        assert "Assumption 1 violated: follower 1: the leader is within its inner_radius" in line
+    assert not (tmp_path / "out").exists()

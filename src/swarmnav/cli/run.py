@@ -147,7 +147,8 @@ def check(
         _print_check(sc, summary)
     warn_unstable_dt(sc)
     if problems:
-        fail(f"{sc.source}: followers: Assumption 1 violated: " + summarize(problems))
+        where = sc.placement_source or sc.source
+        fail(f"{where}: followers: Assumption 1 violated: " + summarize(problems))
     if sc.unsafe_reasons and not sc.allow_unsafe:
         fail(f"{sc.source}: followers: outside the guarantees: " + summarize(sc.unsafe_reasons))
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
@@ -82,6 +82,9 @@ class Scenario:
     description: str = ""
     placement_generated: bool = False
     gains: str = "paper"
+    placement_source: str = field(default="", compare=False)
+    """The file the positions came from when it is not ``source`` (a swarm table), for
+    messages about the placement."""
 
     @property
     def n(self) -> int:
@@ -290,6 +293,7 @@ def scenario_from_dict(
         description=spec.description or "",
         placement_generated=generated,
         gains=spec.method.gains,
+        placement_source=where if where != source else "",
     )
     scenario.__dict__["table"] = table  # the cached property, already computed
     reasons = scenario.unsafe_reasons
