@@ -614,3 +614,14 @@ def test_kernel_agrees_with_numpy_property(
     assert up_k == up_t
     assert r_k == pytest.approx(r_t, rel=1e-15, abs=0)
     assert c_k == pytest.approx(c_t, abs=1e-15)
+
+
+def test_a_target_closer_than_same_place_gives_no_radial_direction() -> None:
+    # found by Hypothesis: at r = 1.3e-160 m the squares underflow and e_r loses its norm,
+    # so |u| exceeded U'. Below SAME_PLACE the law treats the target as at r = 0.
+    f = Follower(4.0, 3.0, 2.0, 1.0, 1.0, 1.0, -1.0, -1.0)
+    e = np.array([0.0, 1.0, 1.0]) / np.sqrt(2.0)
+    v, up = control_law(f, 1.3370924308988698e-160 * e, 0.0)
+    assert np.linalg.norm(v) <= up and np.all(v == 0.0)
+    outside, _ = control_law(f, 1e-140 * e, 0.0)
+    assert np.linalg.norm(outside) == pytest.approx(f.gains.a_inner * 2.0, rel=1e-12)

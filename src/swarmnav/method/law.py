@@ -16,6 +16,9 @@ from numpy.typing import ArrayLike
 from .parameters import Follower
 
 E_Z = (0.0, 0.0, 1.0)
+SAME_PLACE = 1e-150
+"""m: at or below this distance the direction to the target is not defined (its squares
+underflow), and the radial term is zero, as at r = 0."""
 
 
 def radial_speed(r: float, outer_radius: float, inner_radius: float, a: float, a_inner: float):
@@ -73,7 +76,7 @@ def law_terms(
     """
     dx, dy, dz = displacement
     r = math.sqrt(dx * dx + dy * dy + dz * dz)
-    ex, ey, ez = (dx / r, dy / r, dz / r) if r > 0.0 else (0.0, 0.0, 0.0)
+    ex, ey, ez = (dx / r, dy / r, dz / r) if r > SAME_PLACE else (0.0, 0.0, 0.0)
     ux, uy, uz = up
     cos_theta = ex * ux + ey * uy + ez * uz
     u_r = radial_speed(r, outer_radius, inner_radius, a, a_inner)

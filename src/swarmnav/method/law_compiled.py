@@ -9,6 +9,10 @@ import math
 
 from numba import njit
 
+SAME_PLACE = 1e-150
+"""m: at or below this distance the direction to the target is not defined (its squares
+underflow), and the radial term is zero, as at r = 0."""
+
 
 @njit(cache=True, inline="always", error_model="numpy")
 def law(outer, inner, a, a_inner, band_gain, k, k_phi, sigma, dx, dy, dz, u_prime):
@@ -21,7 +25,7 @@ def law(outer, inner, a, a_inner, band_gain, k, k_phi, sigma, dx, dy, dz, u_prim
     the middle of the band.
     """
     r = math.sqrt(dx * dx + dy * dy + dz * dz)
-    inv_r = 1.0 / r if r > 0.0 else 0.0
+    inv_r = 1.0 / r if r > SAME_PLACE else 0.0
     ex, ey, ez = dx * inv_r, dy * inv_r, dz * inv_r
     if r <= inner:
         u_r = a_inner * (r - inner)
