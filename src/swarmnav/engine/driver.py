@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -18,6 +17,8 @@ from ..method.selection_compiled import NO_TARGET
 from ..results.result import SimulationResult, Violation
 from ..scenario.scenario import Scenario
 from . import loop
+from .robots import RobotState, advance_robots
+from .state import EngineState
 from .storage import frames_between
 
 ProgressCallback = Callable[[int, int], None]
@@ -27,67 +28,6 @@ CHUNK_SECONDS = 0.1
 """Target wall time of one compiled chunk: short enough for a live progress bar."""
 PARALLEL_THRESHOLD = 2000
 """Followers from which the per-follower update runs on all threads (below, one thread)."""
-
-
-@dataclass
-class EngineState:
-    """Mutable state of a run, struct-of-arrays over agents (row 0 is the leader).
-
-    ``max_speed2``, ``max_accel2`` and ``window_accel2`` hold the largest squared speed and
-    acceleration ratios (over the run, and since the last frame). Per-agent first violations
-    ``first_time`` / ``first_value`` have one row per guarantee in
-    :data:`PER_FOLLOWER` (time ``inf`` while unbroken); ``disconnected_at`` is the first time
-    the sensing graph was found not leader semi-connected.
-    """
-
-    pos: np.ndarray
-    prev_pos: np.ndarray
-    vel: np.ndarray
-    target: np.ndarray
-    t_select: np.ndarray
-    u_prime: np.ndarray
-    traveled: np.ndarray
-    gap: np.ndarray
-    max_r_ratio: np.ndarray
-    min_r: np.ndarray
-    max_speed2: np.ndarray
-    max_accel2: np.ndarray
-    window_accel2: np.ndarray
-    first_time: np.ndarray
-    first_value: np.ndarray
-    disconnected_at: float = math.inf
-
-    @classmethod
-    def initial(cls, positions: np.ndarray) -> EngineState:
-        n_agents = len(positions)
-        pos = np.array(positions, dtype=float)
-        return cls(
-            pos=pos,
-            prev_pos=pos.copy(),
-            vel=np.zeros_like(pos),
-            target=np.full(n_agents, NO_TARGET, dtype=np.int64),
-            t_select=np.full(n_agents, np.nan),
-            u_prime=np.zeros(n_agents),
-            traveled=np.zeros(n_agents),
-            gap=np.zeros(n_agents),
-            max_r_ratio=np.zeros(n_agents),
-            min_r=np.full(n_agents, np.inf),
-            max_speed2=np.zeros(n_agents),
-            max_accel2=np.zeros(n_agents),
-            window_accel2=np.zeros(n_agents),
-            first_time=np.full((len(PER_FOLLOWER), n_agents), np.inf),
-            first_value=np.zeros((len(PER_FOLLOWER), n_agents)),
-        )
-
-    @property
-    def monitors(self) -> tuple[np.ndarray, ...]:
-        return (
-            self.max_r_ratio,
-            self.min_r,
-            self.max_speed2,
-            self.max_accel2,
-            self.window_accel2,
-        )
 
 
 def use_threads(n_followers: int) -> bool:
@@ -101,6 +41,7 @@ def simulate(
     parallel: bool | None = None,
     targets: np.ndarray | None = None,
     frames_to: FrameSink | None = None,
+    robot_loop: bool | None = None,
 ) -> SimulationResult:
     """Simulate ``scenario`` with the compiled engine; see :class:`SimulationResult`.
 
@@ -111,12 +52,16 @@ def simulate(
     :func:`swarmnav.method.placement.placement_tree`); by default every follower starts at rest.
     ``frames_to`` receives the recorded frames chunk by chunk (default: kept in memory; see
     :class:`swarmnav.frames.store.HDF5Frames` to stream them to disk).
+    ``robot_loop`` runs the loop of imperfect robots (:mod:`swarmnav.engine.robot_loop`),
+    by default when the scenario models any imperfection.
     """
     started = time.perf_counter()
     table = scenario.table
     # In coordinates relative to the leader's start, so that translation changes nothing
     origin = np.asarray(scenario.positions[0], dtype=float).copy()
-    state = EngineState.initial(scenario.positions - origin)
+    imperfect = not scenario.imperfections.ideal if robot_loop is None else robot_loop
+    start = scenario.positions - origin
+    state = RobotState.for_scenario(scenario, start) if imperfect else EngineState.initial(start)
     if targets is not None:
         state.target[:] = targets
         state.target[0] = NO_TARGET
@@ -134,7 +79,10 @@ def simulate(
             frames_between(begin, end, total, scenario.record_every), len(table)
         )
         tick = time.perf_counter()
-        _advance(scenario, table, state, frames, scratch, begin, end, threaded)
+        if isinstance(state, RobotState):
+            advance_robots(scenario, table, state, frames, begin, end, threaded)
+        else:
+            _advance(scenario, table, state, frames, scratch, begin, end, threaded)
         metrics.append(chunk_metrics(scenario, state, frames, recorded, tracker))
         if origin.any():
             frames[1][...] += origin
@@ -275,6 +223,10 @@ def assemble_result(
     """A :class:`SimulationResult` from the final state and the recorded frames (arrays by
     :data:`swarmnav.frames.store.FRAME_FIELDS` name; ``times`` is read into memory)."""
     has_target = state.target >= 0
+    robot = getattr(state, "robot", None)
+    speed2, accel2 = state.max_speed2, state.max_accel2
+    if robot is not None:
+        speed2, accel2 = robot["max_cmd_speed2"], robot["max_cmd_accel2"]
     return SimulationResult(
         scenario=scenario,
         **{**frames, "times": np.asarray(frames["times"])},
@@ -285,5 +237,8 @@ def assemble_result(
         max_speed_ratio=np.sqrt(state.max_speed2),
         max_accel_ratio=np.sqrt(state.max_accel2),
         violations=first_violations(state),
+        max_command_speed_ratio=np.sqrt(speed2),
+        max_command_accel_ratio=np.sqrt(accel2),
+        lost_target_time=np.zeros(len(has_target)) if robot is None else robot["lost_time"].copy(),
         wall_time=wall,
     )

@@ -340,7 +340,7 @@ def _record(
         window_accel2[i] = 0.0
 
 
-def _compiled(function, parallel: bool, suffix: str = "", inline: str = "never", **names):
+def compiled_variant(function, parallel: bool, suffix: str = "", inline: str = "never", **names):
     """``function`` compiled serial or threaded, with global ``names`` rebound (so one
     driver calls either set of kernels). Each variant gets its own name (``suffix``, by
     default from ``parallel``), so Numba's on-disk cache, keyed by name and signature and
@@ -356,10 +356,10 @@ def _compiled(function, parallel: bool, suffix: str = "", inline: str = "never",
     return njit(cache=True, inline=inline, error_model="numpy")(variant)
 
 
-follower_step_serial = _compiled(_follower_step, parallel=False, inline="always")
-follower_step_parallel = _compiled(_follower_step, parallel=True)
-record_serial = _compiled(_record, parallel=False)
-record_parallel = _compiled(_record, parallel=True)
+follower_step_serial = compiled_variant(_follower_step, parallel=False, inline="always")
+follower_step_parallel = compiled_variant(_follower_step, parallel=True)
+record_serial = compiled_variant(_record, parallel=False)
+record_parallel = compiled_variant(_record, parallel=True)
 
 
 # The kernels the driver template calls; advance_parallel rebinds them to the threaded ones.
@@ -392,6 +392,7 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     pos, prev_pos, vel = state_pos, state_prev_pos, state_vel  # vel is updated in place
     spare_pos = np.empty((n_agents, 3))
     visited = np.zeros(n_agents, dtype=np.bool_)
+    everyone = np.ones(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
     parent = np.full(n_agents, -1, dtype=np.int64)
     child_start = np.zeros(n_agents + 1, dtype=np.int64)
@@ -431,7 +432,7 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
                 table, pos, parent, child_start, child_items, movers, n_movers
             )
         ):
-            if leader_semi_connected_tree(table, pos, visited, queue, parent):
+            if leader_semi_connected_tree(table, pos, visited, queue, parent, everyone):
                 tree_children(parent, child_start, child_items)
             else:
                 disconnected_at = t
@@ -456,10 +457,10 @@ def _restore(state_pos, state_prev_pos, pos, prev_pos):
     state_prev_pos[:] = previous
 
 
-advance_serial = _compiled(
+advance_serial = compiled_variant(
     _advance, parallel=False, follower_step=follower_step_serial, record=record_serial
 )
-advance_parallel = _compiled(
+advance_parallel = compiled_variant(
     _advance,
     parallel=False,
     suffix="threaded",

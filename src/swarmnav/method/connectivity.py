@@ -25,7 +25,8 @@ def leader_semi_connected_grid(table, pos, visited, queue):
     and ``queue`` (int64), one entry per agent, are work arrays; ``visited`` ends up marking
     the agents reached."""
     parent = np.empty(pos.shape[0], dtype=np.int64)
-    return leader_semi_connected_tree(table, pos, visited, queue, parent)
+    exists = np.ones(pos.shape[0], dtype=np.bool_)
+    return leader_semi_connected_tree(table, pos, visited, queue, parent, exists)
 
 
 @njit(cache=True, inline="always")
@@ -80,16 +81,36 @@ def certificate_holds_moving(table, pos, parent, child_start, child_items, mover
 
 
 @njit(cache=True)
-def leader_semi_connected_tree(table, pos, visited, queue, parent):
-    """:func:`leader_semi_connected_grid`, also writing the search tree to ``parent``
-    (int64 per agent: the agent each reached follower was reached from; -1 otherwise), a
-    certificate for :func:`certificate_holds_moving`."""
+def certificate_holds(table, pos, parent, exists):
+    """Whether the spanning tree ``parent`` of the agents that ``exists`` (bool per agent)
+    still proves leader semi-connectivity: every existing follower still senses its parent.
+    O(n); for swarms where any agent may have moved (imperfect robots)."""
+    for i in range(1, pos.shape[0]):
+        if exists[i] and (parent[i] < 0 or not _senses(table, pos, parent[i], i)):
+            return False
+    return True
+
+
+@njit(cache=True)
+def leader_semi_connected_tree(table, pos, visited, queue, parent, exists):
+    """:func:`leader_semi_connected_grid` among the agents that ``exists`` (bool per agent;
+    the others are not in the graph), also writing the search tree to ``parent`` (int64 per
+    agent: the agent each reached follower was reached from; -1 otherwise), a certificate for
+    :func:`certificate_holds_moving` and :func:`certificate_holds`."""
     parent[:] = -1
     reach_max = 0.0
+    count = 0
     for i in range(1, pos.shape[0]):
         reach_max = max(reach_max, table[i, RHO] * LIMIT)
+        count += exists[i]
     inv_cell = 1.0 / reach_max
-    members = np.arange(pos.shape[0])
+    members = np.empty(count + 1, dtype=np.int64)
+    members[0] = 0
+    k = 1
+    for i in range(1, pos.shape[0]):
+        if exists[i]:
+            members[k] = i
+            k += 1
     starts, items, mask = grid.build(pos, members, inv_cell)
     visited[:] = False
     visited[0] = True
@@ -110,4 +131,4 @@ def leader_semi_connected_tree(table, pos, visited, queue, parent):
                     parent[i] = j
                     queue[tail] = i
                     tail += 1
-    return tail == pos.shape[0]
+    return tail == count + 1

@@ -35,7 +35,11 @@ class SimulationResult:
     Over every step: ``targets`` ((n+1,), 0 is the leader, -1 none), ``t_select`` (s, NaN if
     never), ``max_distance_ratio`` (max ``r/rho``), ``min_distance`` (min ``r``, m),
     ``max_speed_ratio`` (max ``|u|/U_leader``), ``max_accel_ratio`` (max ``|du/dt|/A``),
-    and ``violations``: the first :class:`Violation` of each guarantee, or None.
+    and ``violations``: the first :class:`Violation` of each guarantee, or None. Speed and
+    acceleration are those of the robot's actual velocity; ``max_command_speed_ratio`` and
+    ``max_command_accel_ratio`` are those of its command (the same for ideal robots; for a
+    command held between control ticks, its change per tick over the tick's length), and
+    ``lost_target_time`` (s) is how long it did not sense its target.
 
     Swarm metrics (see :mod:`swarmnav.frames.metrics`), shape (F,), NaN at frames where they
     were not evaluated (they are every ``scenario.metrics_period`` frames, and
@@ -65,6 +69,9 @@ class SimulationResult:
     components: np.ndarray | None = None
     tree_depth: np.ndarray | None = None
     min_pair_distance: np.ndarray | None = None
+    max_command_speed_ratio: np.ndarray | None = None
+    max_command_accel_ratio: np.ndarray | None = None
+    lost_target_time: np.ndarray | None = None
     wall_time: float = field(default=0.0, compare=False)
 
     @property

@@ -18,7 +18,14 @@ from typing import Any
 import numpy as np
 
 from ..method.guarantees import LIMIT
+from ..method.imperfections import (
+    MAX_DELAY_STEPS,
+    PER_FOLLOWER_KEYS,
+    Fault,
+    Imperfections,
+)
 from ..method.leader import LeaderPath, from_segments, from_waypoints
+from ..method.margins import robust_leader_speed
 from ..method.parameters import (
     Follower,
     U,
@@ -85,6 +92,9 @@ class Scenario:
     placement_source: str = field(default="", compare=False)
     """The file the positions came from when it is not ``source`` (a swarm table), for
     messages about the placement."""
+    imperfections: Imperfections = field(default_factory=Imperfections)
+    """How the robots differ from the paper's ideal ones (``[sensing]``, ``[control]``,
+    ``[actuation]``, ``[[faults]]``)."""
 
     @property
     def n(self) -> int:
@@ -183,6 +193,12 @@ class Scenario:
         """Whether the guarantees do not apply (see :attr:`unsafe_reasons`)."""
         return bool(self.unsafe_reasons)
 
+    @property
+    def guarantees_apply(self) -> bool:
+        """Whether the theorems prove the guarantees for this run: the scenario is within
+        them and its robots are ideal (with imperfections a run measures, it does not prove)."""
+        return not self.unsafe and self.imperfections.ideal
+
     def with_changes(self, **changes: Any) -> Scenario:
         """A copy with some fields replaced (not re-validated)."""
         return replace(self, **changes)
@@ -265,7 +281,7 @@ def scenario_from_dict(
     followers, given = _swarm(spec, source, Path(base_dir))
     table = parameter_table(followers, spec.method.gains)
     bound = table_leader_speed_bound(table)
-    leader = _leader(spec.leader, bound, source)
+    leader = _leader(spec.leader, _leader_speed(spec, followers, bound, source), source)
     allow_unsafe = spec.allow_unsafe or spec.leader.allow_unsafe or spec.simulation.allow_unsafe
     if leader.max_speed > bound * (1.0 + SPEED_TOLERANCE) and not allow_unsafe:
         raise ScenarioError(
@@ -294,6 +310,7 @@ def scenario_from_dict(
         placement_generated=generated,
         gains=spec.method.gains,
         placement_source=where if where != source else "",
+        imperfections=_imperfections(spec, len(followers), source),
     )
     scenario.__dict__["table"] = table  # the cached property, already computed
     reasons = scenario.unsafe_reasons
@@ -386,14 +403,104 @@ def _followers(tables: Sequence[FollowerTable], source: str) -> tuple[Follower, 
     followers = []
     for number, table in enumerate(tables, start=1):
         try:
-            followers.append(Follower(**table.model_dump(exclude={"position"})))
+            followers.append(Follower(**table.model_dump(exclude={"position", *PER_FOLLOWER_KEYS})))
         except ParameterError as error:
             raise ScenarioError(source, f"follower {number}: {error.field}", error.rule) from None
     return tuple(followers)
 
 
-def _leader(table: LeaderTable, bound: float, source: str) -> LeaderPath:
-    speed = table.speed if table.speed is not None else bound
+def _leader_speed(
+    spec: ScenarioFile, followers: Sequence[Follower], bound: float, source: str
+) -> float:
+    """The leader's speed (m/s): ``leader.speed``, the speed that leaves ``leader.margin``
+    metres to every follower (:func:`swarmnav.method.margins.robust_leader_speed`), or the
+    bound."""
+    table = spec.leader
+    if table.speed is not None:
+        return table.speed
+    if table.margin is None:
+        return bound
+    speed = robust_leader_speed(followers, table.margin, spec.method.gains)
+    if speed is None:
+        raise ScenarioError(
+            source,
+            "leader.margin",
+            f"no leader speed leaves {table.margin:g} m to every follower (the margin must "
+            "be below every follower's min(sensing_radius - outer_radius, inner_radius - "
+            "min_radius))",
+        )
+    return speed
+
+
+def _imperfections(spec: ScenarioFile, n: int, source: str) -> Imperfections:
+    """The robots' imperfections, checked against the swarm and the time step."""
+    dt = spec.simulation.dt
+    sensing, control, actuation = spec.sensing, spec.control, spec.actuation
+    if control.rate is not None and control.rate * dt > 1.0 + 1e-9:
+        raise ScenarioError(
+            source,
+            "control.rate",
+            f"must be at most 1 / dt = {1.0 / dt:g} Hz (commands cannot change within a step)",
+        )
+    per_follower = {}
+    if isinstance(spec.followers, list):
+        for key in PER_FOLLOWER_KEYS:
+            values = [getattr(t, key) for t in spec.followers]
+            if any(v is not None for v in values):
+                per_follower[key] = tuple(math.nan if v is None else v for v in values)
+    imperfections = Imperfections(
+        noise=sensing.noise,
+        delay=sensing.delay,
+        dropout=sensing.dropout,
+        rate=control.rate,
+        on_lost_target=control.on_lost_target,
+        lost_timeout=control.lost_timeout,
+        actuation=actuation.model,
+        time_constant=actuation.time_constant,
+        faults=_faults(spec, n, source),
+        per_follower=per_follower,
+    )
+    delays = imperfections.follower_values("sensing_delay", sensing.delay, n)
+    if delays.max() / dt > MAX_DELAY_STEPS:
+        raise ScenarioError(
+            source, "sensing.delay", f"at most {MAX_DELAY_STEPS} steps of dt are allowed"
+        )
+    constants = imperfections.follower_values("time_constant", actuation.time_constant, n)
+    if actuation.model == "second_order" and constants.min() < 2.0 * dt:
+        raise ScenarioError(
+            source,
+            "actuation.time_constant",
+            f"must be at least 2 dt = {2.0 * dt:g} s for the second-order model "
+            "(explicit Euler is unstable faster than that)",
+        )
+    if np.any(constants <= 0.0):
+        number = int(np.argmax(constants <= 0.0)) + 1
+        raise ScenarioError(source, f"follower {number}: time_constant", "must be > 0")
+    return imperfections
+
+
+def _faults(spec: ScenarioFile, n: int, source: str) -> tuple[Fault, ...]:
+    seen: set[int] = set()
+    faults = []
+    for number, table in enumerate(spec.faults, start=1):
+        if table.follower > n:
+            raise ScenarioError(
+                source,
+                f"faults[{number}].follower",
+                f"no follower {table.follower} (the swarm has {n})",
+            )
+        if table.follower in seen:
+            raise ScenarioError(
+                source,
+                f"faults[{number}].follower",
+                f"follower {table.follower} already has a fault (one per follower)",
+            )
+        seen.add(table.follower)
+        faults.append(Fault(table.follower, table.time, table.mode))
+    return tuple(faults)
+
+
+def _leader(table: LeaderTable, speed: float, source: str) -> LeaderPath:
     try:
         if table.segments is not None:
             pairs = [(s.until, s.direction) for s in table.segments]

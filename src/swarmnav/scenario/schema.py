@@ -10,6 +10,12 @@ from typing import Annotated, Literal
 
 from pydantic import Field, create_model, model_validator
 
+from ..method.imperfections import (
+    ACTUATION_MODELS,
+    FAULT_MODES,
+    LOST_TARGET_MODES,
+    PER_FOLLOWER_KEYS,
+)
 from ..method.parameters import PARAMETER_NAMES
 from ..util.strict import Strict
 from .random_swarm import MAX_RANDOM_FOLLOWERS
@@ -42,6 +48,9 @@ PositiveFloat = Annotated[float, Field(gt=0.0)]
 PositiveInt = Annotated[int, Field(gt=0)]
 
 
+NonNegativeFloat = Annotated[float, Field(ge=0.0)]
+
+
 class SimulationTable(Strict):
     dt: PositiveFloat
     duration: PositiveFloat
@@ -60,6 +69,7 @@ class SegmentTable(Strict):
 class LeaderTable(Strict):
     position: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     speed: PositiveFloat | None = None
+    margin: NonNegativeFloat | None = None
     segments: Annotated[list[SegmentTable], Field(min_length=1)] | None = None
     waypoints: Annotated[list[Vector3], Field(min_length=1)] | None = None
     allow_unsafe: bool = False
@@ -68,6 +78,10 @@ class LeaderTable(Strict):
     def _one_motion(self) -> LeaderTable:
         if (self.segments is None) == (self.waypoints is None):
             raise ValueError("give exactly one of 'segments' or 'waypoints'")
+        if self.speed is not None and self.margin is not None:
+            raise ValueError(
+                "give 'speed' or 'margin' (which sets the speed that leaves that margin), not both"
+            )
         return self
 
 
@@ -76,6 +90,7 @@ FollowerTable = create_model(
     __base__=Strict,
     __doc__="One ``[[followers]]`` table: the eight parameters and an optional position.",
     **{name: (float, ...) for name in PARAMETER_NAMES},
+    **{name: (NonNegativeFloat | None, None) for name in PER_FOLLOWER_KEYS},
     position=(Vector3 | None, None),
 )
 
@@ -103,11 +118,38 @@ class MethodTable(Strict):
     gains: Literal["paper", "corrected"] = "paper"
 
 
+class SensingTable(Strict):
+    noise: NonNegativeFloat = 0.0
+    delay: NonNegativeFloat = 0.0
+    dropout: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0
+
+
+class ControlTable(Strict):
+    rate: PositiveFloat | None = None
+    on_lost_target: Literal[tuple(LOST_TARGET_MODES)] = "stop"  # type: ignore[valid-type]
+    lost_timeout: NonNegativeFloat = 1.0
+
+
+class ActuationTable(Strict):
+    model: Literal[tuple(ACTUATION_MODELS)] = "ideal"  # type: ignore[valid-type]
+    time_constant: PositiveFloat = 0.1
+
+
+class FaultTable(Strict):
+    follower: PositiveInt
+    time: NonNegativeFloat
+    mode: Literal[tuple(FAULT_MODES)]  # type: ignore[valid-type]
+
+
 class ScenarioFile(Strict):
     simulation: SimulationTable
     leader: LeaderTable
     followers: Annotated[list[FollowerTable], Field(min_length=1)] | FollowerSource
     method: MethodTable = Field(default_factory=MethodTable)
+    sensing: SensingTable = Field(default_factory=SensingTable)
+    control: ControlTable = Field(default_factory=ControlTable)
+    actuation: ActuationTable = Field(default_factory=ActuationTable)
+    faults: list[FaultTable] = Field(default_factory=list)
     allow_unsafe: bool = False
     name: str | None = None
     description: str | None = None

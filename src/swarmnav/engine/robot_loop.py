@@ -1,0 +1,517 @@
+"""The compiled time loop of imperfect robots (:mod:`swarmnav.method.imperfections`).
+
+Used instead of :mod:`.loop` when a scenario models any imperfection. Per step ``s`` (time
+``s * dt``):
+
+1. the true positions are kept in a ring of past steps (the sensing delay reads from it);
+   faults due at ``s`` take effect;
+2. at a control tick (every ``tick_steps`` steps, tick ``k = s / tick_steps``) every follower
+   senses, from the positions ``delay`` steps old, the agents within its sensing radius that it
+   does not miss (each displacement with its Gaussian noise; draws from
+   :mod:`swarmnav.method.sensing_noise`). A resting follower selects the first agent whose
+   sensed displacement crossed its sphere ``rho'`` or ``rho''`` between ticks ``k - 1`` and
+   ``k`` (ties ranked as in :mod:`.loop`); a follower with a target evaluates the law on its
+   sensed displacement, or, when it does not sense its target, stops or holds (steers on the
+   last sensed displacement moved by its own motion since) for ``lost_timeout``. The command
+   is held until the next tick;
+3. every follower's actual velocity follows its command through the actuation model, its
+   acceleration limited to ``max_accel``, and it moves by explicit Euler on that velocity;
+4. the monitors: distance on the true positions, speed and acceleration on the actual velocity
+   and on the command, and leader semi-connectivity among the agents that exist.
+
+Everything per follower is data-parallel over followers (``prange``) and every random draw is
+a function of (seed, tick, follower, agent), so a run gives bitwise the same result whatever
+the number of threads. With no imperfection it computes what :mod:`.loop` computes (a test
+holds them together).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..method.connectivity import certificate_holds, leader_semi_connected_tree
+from ..method.guarantees import ACCEL, DISTANCE, LIMIT, SPEED, VIOLATION_TOLERANCE
+from ..method.imperfections import (
+    ACTUATION_IDEAL,
+    ACTUATION_SECOND_ORDER,
+    FAULT_STOP,
+    FAULT_VANISH,
+    LOST_HOLD,
+)
+from ..method.law_compiled import law
+from ..method.leader import leader_velocity
+from ..method.parameters import A_IN, A_OUT, BAND_GAIN, INNER, K_PHI, MIN, OUTER, RHO, SIGMA, A, K
+from ..method.selection_compiled import NO_TARGET, TIE_TOLERANCE, crossing_fraction, tie_key
+from ..method.sensing_noise import missed, noisy
+from ..util import grid
+from .loop import compiled_variant
+
+LIMIT2 = LIMIT * LIMIT
+NOISE_REACH = 14.0
+"""Noise deviations beyond the sensing radius within which an agent may still be sensed
+(8 per component, times sqrt(3))."""
+
+
+@njit(cache=True, inline="always")
+def _sensed(hist, s, delay, i, j):
+    """True displacement ``x_j - x_i`` (m) as it was ``delay`` steps before step ``s``
+    (before t = 0, the initial one)."""
+    row = max(0, s - delay) % hist.shape[0]
+    return (
+        hist[row, j, 0] - hist[row, i, 0],
+        hist[row, j, 1] - hist[row, i, 1],
+        hist[row, j, 2] - hist[row, i, 2],
+    )
+
+
+@njit(cache=True, inline="always")
+def _detects(table, sensing, hist, s, i, j, tick, exists):
+    """Whether follower ``i`` senses agent ``j`` at tick ``tick`` (step ``s``), and the
+    displacement it senses (delayed, noisy): ``j`` exists, is not missed, and its sensed
+    displacement is within ``i``'s sensing radius (``LIMIT`` tolerance)."""
+    noise, delay, dropout, seed = sensing[0][i], sensing[1][i], sensing[2], sensing[3]
+    if not exists[j] or missed(seed, tick, i, j, dropout):
+        return False, 0.0, 0.0, 0.0
+    dx, dy, dz = _sensed(hist, s, delay, i, j)
+    sx, sy, sz = noisy(seed, tick, i, j, dx, dy, dz, noise)
+    reach = table[i, RHO] * LIMIT
+    return sx * sx + sy * sy + sz * sz <= reach * reach, sx, sy, sz
+
+
+@njit(cache=True)
+def _select(table, sensing, hist, s, tick_steps, i, tick, exists, grid_arrays, inv_cell):
+    """The agent follower ``i`` selects at tick ``tick`` (step ``s``) and the crossing
+    fraction of the tick interval; ``(NO_TARGET, inf)`` when none crossed."""
+    starts, items, mask = grid_arrays
+    h_len = hist.shape[0]
+    noise, delay, dropout, seed = sensing[0][i], sensing[1][i], sensing[2], sensing[3]
+    rho = table[i, RHO]
+    best, best_tau, best_key = NO_TARGET, math.inf, np.uint64(0)
+    buckets = np.empty(27, dtype=np.int64)
+    cx, cy, cz = grid.cell_of(
+        hist[s % h_len, i, 0], hist[s % h_len, i, 1], hist[s % h_len, i, 2], inv_cell
+    )
+    for q in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, buckets)):
+        b = buckets[q]
+        for k in range(starts[b], starts[b + 1]):
+            j = items[k]
+            if j == i or not exists[j]:
+                continue
+            if missed(seed, tick, i, j, dropout) or missed(seed, tick - 1, i, j, dropout):
+                continue
+            d1x, d1y, d1z = _sensed(hist, s, delay, i, j)
+            d1x, d1y, d1z = noisy(seed, tick, i, j, d1x, d1y, d1z, noise)
+            if d1x * d1x + d1y * d1y + d1z * d1z > rho * rho:
+                continue
+            d0x, d0y, d0z = _sensed(hist, s - tick_steps, delay, i, j)
+            d0x, d0y, d0z = noisy(seed, tick - 1, i, j, d0x, d0y, d0z, noise)
+            if d0x * d0x + d0y * d0y + d0z * d0z > rho * rho:
+                continue
+            tau = min(
+                crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, OUTER]),
+                crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, INNER]),
+            )
+            if tau == math.inf or tau > best_tau + TIE_TOLERANCE:
+                continue
+            key = tie_key(seed, i, j)
+            if tau < best_tau - TIE_TOLERANCE or best == NO_TARGET or key < best_key:
+                best, best_tau, best_key = j, min(tau, best_tau), key
+    return best, best_tau
+
+
+@njit(cache=True, inline="always")
+def _law_of(table, i, dx, dy, dz, u_prime):
+    return law(
+        table[i, OUTER],
+        table[i, INNER],
+        table[i, A_OUT],
+        table[i, A_IN],
+        table[i, BAND_GAIN],
+        table[i, K],
+        table[i, K_PHI],
+        table[i, SIGMA],
+        dx,
+        dy,
+        dz,
+        u_prime,
+    )
+
+
+def _tick(
+    table,
+    sensing,
+    control,
+    hist,
+    s,
+    t,
+    target,
+    t_select,
+    u_prime,
+    halted,
+    exists,
+    last_d,
+    last_own,
+    lost_since,
+    lost_time,
+    cmd,
+    max_cmd_speed2,
+    max_cmd_accel2,
+    grid_arrays,
+    inv_cell,
+):
+    """Control tick at step ``s``: selection, the law or the lost-target behaviour, and the
+    command monitors, for every follower. ``sensing`` is ``(noise per agent, delay per agent
+    in steps, dropout, seed)``, ``control`` ``(tick_steps, dt, bound, lost_mode,
+    lost_timeout)``. Arrays that are written come one by one, not in a tuple (see
+    :func:`swarmnav.engine.loop._follower_step`). Returns how many selected a target."""
+    tick_steps, dt, bound, lost_mode, lost_timeout = control
+    h_len = hist.shape[0]
+    tick = s // tick_steps
+    period = tick_steps * dt
+    inv_bound2 = 1.0 / (bound * bound)
+    selected = 0
+    for i in prange(1, hist.shape[1]):
+        if not exists[i] or halted[i]:
+            continue
+        if target[i] == NO_TARGET and tick >= 1:
+            j, tau = _select(
+                table, sensing, hist, s, tick_steps, i, tick, exists, grid_arrays, inv_cell
+            )
+            if j != NO_TARGET:
+                target[i] = j
+                t_select[i] = (tick - 1) * period + tau * period
+                selected += 1
+        j = target[i]
+        vx = vy = vz = 0.0
+        if j != NO_TARGET:
+            seen, dx, dy, dz = _detects(table, sensing, hist, s, i, j, tick, exists)
+            px, py, pz = hist[s % h_len, i, 0], hist[s % h_len, i, 1], hist[s % h_len, i, 2]
+            if seen:
+                lost_since[i] = math.inf
+                last_d[i, 0], last_d[i, 1], last_d[i, 2] = dx, dy, dz
+                last_own[i, 0], last_own[i, 1], last_own[i, 2] = px, py, pz
+            else:
+                lost_since[i] = min(lost_since[i], t)
+                lost_time[i] += period
+                if lost_mode == LOST_HOLD and t - lost_since[i] < lost_timeout:
+                    seen = True
+                    dx = last_d[i, 0] - (px - last_own[i, 0])
+                    dy = last_d[i, 1] - (py - last_own[i, 1])
+                    dz = last_d[i, 2] - (pz - last_own[i, 2])
+            if seen:
+                vx, vy, vz, new_u_prime, _, _ = _law_of(table, i, dx, dy, dz, u_prime[i])
+                u_prime[i] = new_u_prime
+        ax, ay, az = vx - cmd[i, 0], vy - cmd[i, 1], vz - cmd[i, 2]
+        cmd[i, 0], cmd[i, 1], cmd[i, 2] = vx, vy, vz
+        max_cmd_speed2[i] = max(max_cmd_speed2[i], (vx * vx + vy * vy + vz * vz) * inv_bound2)
+        if tick >= 1:
+            scale = 1.0 / (period * table[i, A])
+            max_cmd_accel2[i] = max(
+                max_cmd_accel2[i], (ax * ax + ay * ay + az * az) * scale * scale
+            )
+    return selected
+
+
+@njit(cache=True, inline="always")
+def _actuate(model, time_constant, dt, accel_max, ux, uy, uz, vx, vy, vz, ax, ay, az):
+    """One step of the velocity loop: the robot's acceleration (m/s^2) towards command ``u``
+    from velocity ``v`` (and, second order, acceleration ``a``), its size limited to
+    ``accel_max``. Returns the acceleration; the new velocity is ``v + dt * a``."""
+    if model == ACTUATION_SECOND_ORDER:
+        omega = 1.0 / time_constant
+        bx = ax + dt * omega * (omega * (ux - vx) - 2.0 * ax)
+        by = ay + dt * omega * (omega * (uy - vy) - 2.0 * ay)
+        bz = az + dt * omega * (omega * (uz - vz) - 2.0 * az)
+    else:  # first order, exact over the step: v -> u + (v - u) exp(-dt / tau)
+        share = -math.expm1(-dt / time_constant) / dt
+        bx, by, bz = share * (ux - vx), share * (uy - vy), share * (uz - vz)
+    size = math.sqrt(bx * bx + by * by + bz * bz)
+    if size > accel_max:
+        cut = accel_max / size
+        bx, by, bz = bx * cut, by * cut, bz * cut
+    return bx, by, bz
+
+
+def _move(
+    table,
+    model,
+    time_constant,
+    pos,
+    new_pos,
+    vel,
+    acc,
+    cmd,
+    exists,
+    halted,
+    target,
+    s,
+    t,
+    dt,
+    tick_steps,
+    bound,
+    max_r_ratio,
+    min_r,
+    max_speed2,
+    max_accel2,
+    window_accel2,
+    first_time,
+    first_value,
+):
+    """Step ``s`` for every follower: actuation (``model``, ``time_constant`` per agent, s),
+    the monitors on the true state, Euler. Returns how many existing followers have no
+    existing target within their sensing radius."""
+    inv_bound2 = 1.0 / (bound * bound)
+    # an ideal robot's velocity is its command, held between ticks: it changes once a tick,
+    # and its acceleration is that change over the tick
+    inv_dt2 = 1.0 / (dt * dt * (tick_steps * tick_steps if model == ACTUATION_IDEAL else 1))
+    loose = 0
+    for i in prange(1, pos.shape[0]):
+        if not exists[i]:
+            for c in range(3):
+                new_pos[i, c] = pos[i, c]
+                vel[i, c] = 0.0
+            continue
+        j = target[i]
+        r = math.inf
+        if j != NO_TARGET and exists[j]:
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            dz = pos[j, 2] - pos[i, 2]
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if r > table[i, RHO] * LIMIT:
+            loose += 1
+        if halted[i]:
+            for c in range(3):
+                new_pos[i, c] = pos[i, c]
+                vel[i, c] = 0.0
+                acc[i, c] = 0.0
+            continue
+        v0x, v0y, v0z = vel[i, 0], vel[i, 1], vel[i, 2]
+        if model == ACTUATION_IDEAL:
+            vx, vy, vz = cmd[i, 0], cmd[i, 1], cmd[i, 2]
+        else:
+            ax, ay, az = _actuate(
+                model, time_constant[i], dt, table[i, A], cmd[i, 0], cmd[i, 1], cmd[i, 2],
+                v0x, v0y, v0z, acc[i, 0], acc[i, 1], acc[i, 2],
+            )  # fmt: skip
+            acc[i, 0], acc[i, 1], acc[i, 2] = ax, ay, az
+            vx, vy, vz = v0x + dt * ax, v0y + dt * ay, v0z + dt * az
+        vel[i, 0], vel[i, 1], vel[i, 2] = vx, vy, vz
+        new_pos[i, 0] = pos[i, 0] + dt * vx
+        new_pos[i, 1] = pos[i, 1] + dt * vy
+        new_pos[i, 2] = pos[i, 2] + dt * vz
+        if r != math.inf:
+            ratio = r / table[i, RHO]
+            max_r_ratio[i] = max(max_r_ratio[i], ratio)
+            min_r[i] = min(min_r[i], r)
+            if (ratio > LIMIT or r < table[i, MIN] * (1.0 - VIOLATION_TOLERANCE)) and first_time[
+                DISTANCE, i
+            ] == math.inf:
+                first_time[DISTANCE, i] = t
+                first_value[DISTANCE, i] = r
+        speed2 = (vx * vx + vy * vy + vz * vz) * inv_bound2
+        max_speed2[i] = max(max_speed2[i], speed2)
+        if speed2 > LIMIT2 and first_time[SPEED, i] == math.inf:
+            first_time[SPEED, i] = t
+            first_value[SPEED, i] = math.sqrt(speed2)
+        if s >= 1:
+            ex, ey, ez = vx - v0x, vy - v0y, vz - v0z
+            accel2 = (ex * ex + ey * ey + ez * ez) * inv_dt2 / (table[i, A] * table[i, A])
+            max_accel2[i] = max(max_accel2[i], accel2)
+            window_accel2[i] = max(window_accel2[i], accel2)
+            if accel2 > LIMIT2 and first_time[ACCEL, i] == math.inf:
+                first_time[ACCEL, i] = t
+                first_value[ACCEL, i] = math.sqrt(accel2)
+    return loose
+
+
+def _record(
+    rec_time,
+    rec_pos,
+    rec_vel,
+    rec_r,
+    rec_theta,
+    rec_accel,
+    written,
+    t,
+    pos,
+    vel,
+    target,
+    exists,
+    window_accel2,
+):
+    """Frame ``written``: time, positions, actual velocities, true ``r`` and ``theta`` to the
+    target (NaN without an existing target), the largest acceleration since the last frame."""
+    rec_time[written] = t
+    for i in prange(pos.shape[0]):
+        for c in range(3):
+            rec_pos[written, i, c] = pos[i, c]
+            rec_vel[written, i, c] = vel[i, c]
+        j = target[i] if i > 0 else NO_TARGET
+        if j != NO_TARGET and exists[i] and exists[j]:
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            dz = pos[j, 2] - pos[i, 2]
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            rec_r[written, i] = r
+            cos_theta = dz / r if r > 0.0 else 0.0
+            rec_theta[written, i] = math.acos(min(1.0, max(-1.0, cos_theta)))
+        else:
+            rec_r[written, i] = np.nan
+            rec_theta[written, i] = np.nan
+        rec_accel[written, i] = math.sqrt(window_accel2[i])
+        window_accel2[i] = 0.0
+
+
+@njit(cache=True)
+def sensing_cell(rho_max, fastest, steps, dt, noise_max):
+    """Grid cell (m) within which, now, lies every agent that any follower can sense from
+    positions up to ``steps`` old: agents move at most ``fastest`` m/s, and sensed
+    displacements are off by at most ``NOISE_REACH`` noise deviations (a Gaussian draw beyond
+    8 deviations per component has odds below 1e-15)."""
+    return rho_max + 2.0 * fastest * steps * dt + NOISE_REACH * noise_max
+
+
+@njit(cache=True)
+def _apply_faults(fault_step, fault_mode, s, exists, halted):
+    """Faults due at step ``s``; returns whether an agent vanished."""
+    vanished = False
+    for i in range(1, len(fault_step)):
+        if fault_step[i] == s:
+            if fault_mode[i] == FAULT_STOP:
+                halted[i] = True
+            elif fault_mode[i] == FAULT_VANISH:
+                exists[i] = False
+                vanished = True
+    return vanished
+
+
+@njit(cache=True)
+def _fastest(vel, exists, fastest):
+    """Raise ``fastest`` to the largest speed (m/s) of any existing agent now."""
+    for i in range(vel.shape[0]):
+        if exists[i]:
+            fastest = max(fastest, math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2))
+    return fastest
+
+
+@njit(cache=True)
+def _existing(exists):
+    members = np.empty(int(exists.sum()), dtype=np.int64)
+    k = 0
+    for i in range(len(exists)):
+        if exists[i]:
+            members[k] = i
+            k += 1
+    return members
+
+
+def _advance(table, robot, leader, settings, frames, monitors, first_time, first_value):
+    """Run steps ``step_begin <= s < step_end``; returns ``(frames written, first time the
+    swarm was found not leader semi-connected, or inf)``.
+
+    ``robot`` holds the state and the imperfections (see
+    :func:`swarmnav.engine.robots.robot_arrays`); ``settings`` is ``(bound, dt, seed,
+    step_begin, step_end, total_steps, record_every, tick_steps, dropout, lost_mode,
+    lost_timeout, actuation_model)``.
+    """
+    (pos, vel, acc, cmd, hist, target, t_select, u_prime, halted, exists, last_d, last_own,
+     lost_since, lost_time, max_cmd, fastest, noise, delay, time_constant, fault_step,
+     fault_mode) = robot  # fmt: skip
+    until, leader_vel = leader
+    (bound, dt, seed, step_begin, step_end, total_steps, record_every, tick_steps, dropout,
+     lost_mode, lost_timeout, model) = settings  # fmt: skip
+    max_cmd_speed2, max_cmd_accel2 = max_cmd
+    max_r_ratio, min_r, max_speed2, max_accel2, window_accel2 = monitors
+    rec_time, rec_pos, rec_vel, rec_r, rec_theta, rec_accel = frames
+    n_agents = pos.shape[0]
+    h_len = hist.shape[0]
+    max_delay = 0
+    rho_max = 0.0
+    noise_max = 0.0
+    for i in range(1, n_agents):
+        max_delay = max(max_delay, delay[i])
+        rho_max = max(rho_max, table[i, RHO])
+        noise_max = max(noise_max, noise[i])
+    sensing = (noise, delay, dropout, seed)
+    control = (tick_steps, dt, bound, lost_mode, lost_timeout)
+    new_pos = np.empty_like(pos)
+    visited = np.zeros(n_agents, dtype=np.bool_)
+    queue = np.zeros(n_agents, dtype=np.int64)
+    parent = np.full(n_agents, -1, dtype=np.int64)
+    tree_valid = False
+    disconnected_at = math.inf
+    written = 0
+    for s in range(step_begin, step_end):
+        t = s * dt
+        hist[s % h_len] = pos
+        if _apply_faults(fault_step, fault_mode, s, exists, halted):
+            tree_valid = False
+        if s % tick_steps == 0:
+            resting = False
+            for i in range(1, n_agents):
+                resting = resting or (target[i] == NO_TARGET and exists[i] and not halted[i])
+            cell = sensing_cell(rho_max, fastest[0], max_delay + tick_steps + 1, dt, noise_max)
+            inv_cell = 1.0 / cell
+            if resting:
+                grid_arrays = grid.build(pos, _existing(exists), inv_cell)
+            else:
+                grid_arrays = grid.build(pos, np.empty(0, dtype=np.int64), inv_cell)
+            tick(
+                table, sensing, control, hist, s, t, target, t_select, u_prime, halted,
+                exists, last_d, last_own, lost_since, lost_time, cmd, max_cmd_speed2,
+                max_cmd_accel2, grid_arrays, inv_cell,
+            )  # fmt: skip
+        lx, ly, lz = leader_velocity(until, leader_vel, t)
+        vel[0, 0], vel[0, 1], vel[0, 2] = lx, ly, lz
+        new_pos[0, 0] = pos[0, 0] + dt * lx
+        new_pos[0, 1] = pos[0, 1] + dt * ly
+        new_pos[0, 2] = pos[0, 2] + dt * lz
+        loose = move(
+            table, model, time_constant, pos, new_pos, vel, acc, cmd, exists, halted,
+            target, s, t, dt, tick_steps, bound, max_r_ratio, min_r, max_speed2, max_accel2, window_accel2,
+            first_time, first_value,
+        )  # fmt: skip
+        fastest[0] = _fastest(vel, exists, fastest[0])
+        if loose > 0 and disconnected_at == math.inf:
+            if not (tree_valid and certificate_holds(table, pos, parent, exists)):
+                tree_valid = leader_semi_connected_tree(table, pos, visited, queue, parent, exists)
+                if not tree_valid:
+                    disconnected_at = t
+        if s % record_every == 0 or s == total_steps:
+            record(
+                rec_time, rec_pos, rec_vel, rec_r, rec_theta, rec_accel, written, t, pos, vel,
+                target, exists, window_accel2,
+            )  # fmt: skip
+            written += 1
+        if s < total_steps:
+            pos[:] = new_pos
+    return written, disconnected_at
+
+
+tick_serial = compiled_variant(_tick, parallel=False, inline="always")
+tick_parallel = compiled_variant(_tick, parallel=True)
+move_serial = compiled_variant(_move, parallel=False, inline="always")
+move_parallel = compiled_variant(_move, parallel=True)
+record_serial = compiled_variant(_record, parallel=False)
+record_parallel = compiled_variant(_record, parallel=True)
+
+tick = tick_serial
+move = move_serial
+record = record_serial
+
+advance_serial = compiled_variant(
+    _advance, parallel=False, tick=tick_serial, move=move_serial, record=record_serial
+)
+advance_parallel = compiled_variant(
+    _advance,
+    parallel=False,
+    suffix="threaded",
+    tick=tick_parallel,
+    move=move_parallel,
+    record=record_parallel,
+)
+"""The time loop of imperfect robots with the serial or the threaded kernels."""

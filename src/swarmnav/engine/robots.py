@@ -1,0 +1,162 @@
+"""The state of imperfect robots and the call into their compiled loop (:mod:`.robot_loop`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..method.imperfections import (
+    ACTUATION_MODELS,
+    FAULT_MODES,
+    LOST_TARGET_MODES,
+    NO_FAULT,
+    steps_of,
+)
+from ..scenario.scenario import Scenario
+from . import robot_loop
+from .state import EngineState
+
+
+@dataclass
+class RobotState(EngineState):
+    """:class:`EngineState` and what imperfect robots add, per agent (row 0 the leader):
+    ``acc`` (actuation state, m/s^2), ``cmd`` (held command, m/s), ``hist`` (past true
+    positions, a ring of steps), ``halted`` / ``exists`` (faults), ``last_d`` / ``last_own``
+    (the last sensed displacement of the target and the robot's own position then),
+    ``lost_since`` (s, inf while the target is sensed), ``lost_time`` (s the target was not
+    sensed), ``max_cmd_speed2`` / ``max_cmd_accel2`` (squared command ratios), ``fastest``
+    (largest actual speed of any agent so far, m/s) and the per-agent imperfections
+    ``noise`` (m), ``delay`` (steps), ``time_constant`` (s), ``fault_step``, ``fault_mode``.
+    """
+
+    robot: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @classmethod
+    def for_scenario(cls, scenario: Scenario, positions: np.ndarray) -> RobotState:
+        base = EngineState.initial(positions)
+        state = cls(**vars(base))
+        state.robot = robot_arrays(scenario, state.pos)
+        return state
+
+
+ROBOT_ARRAYS = (
+    "acc",
+    "cmd",
+    "hist",
+    "halted",
+    "exists",
+    "last_d",
+    "last_own",
+    "lost_since",
+    "lost_time",
+    "max_cmd_speed2",
+    "max_cmd_accel2",
+    "fastest",
+    "noise",
+    "delay",
+    "time_constant",
+    "fault_step",
+    "fault_mode",
+)
+
+
+def robot_arrays(scenario: Scenario, pos: np.ndarray) -> dict[str, np.ndarray]:
+    """The arrays :data:`ROBOT_ARRAYS` of a run of ``scenario`` starting at ``pos``."""
+    imp = scenario.imperfections
+    n_agents = len(pos)
+    n = n_agents - 1
+    dt = scenario.dt
+    with_leader = lambda values, fill: np.concatenate([[fill], values])  # noqa: E731
+    delay = with_leader(steps_of(imp.follower_values("sensing_delay", imp.delay, n), dt), 0)
+    fault_step = np.full(n_agents, -1, dtype=np.int64)
+    fault_mode = np.full(n_agents, NO_FAULT, dtype=np.int64)
+    for fault in imp.faults:
+        fault_step[fault.follower] = int(np.ceil(fault.time / dt - 1e-9))
+        fault_mode[fault.follower] = FAULT_MODES[fault.mode]
+    ring = int(delay.max()) + imp.tick_steps(dt) + 1
+    return {
+        "acc": np.zeros((n_agents, 3)),
+        "cmd": np.zeros((n_agents, 3)),
+        "hist": np.repeat(pos[None], ring, axis=0),
+        "halted": np.zeros(n_agents, dtype=np.bool_),
+        "exists": np.ones(n_agents, dtype=np.bool_),
+        "last_d": np.zeros((n_agents, 3)),
+        "last_own": np.zeros((n_agents, 3)),
+        "lost_since": np.full(n_agents, np.inf),
+        "lost_time": np.zeros(n_agents),
+        "max_cmd_speed2": np.zeros(n_agents),
+        "max_cmd_accel2": np.zeros(n_agents),
+        "fastest": np.zeros(1),
+        "noise": with_leader(imp.follower_values("sensing_noise", imp.noise, n), 0.0),
+        "delay": delay.astype(np.int64),
+        "time_constant": with_leader(
+            imp.follower_values("time_constant", imp.time_constant, n), 1.0
+        ),
+        "fault_step": fault_step,
+        "fault_mode": fault_mode,
+    }
+
+
+def advance_robots(
+    scenario: Scenario,
+    table: np.ndarray,
+    state: RobotState,
+    frames: tuple[np.ndarray, ...],
+    begin: int,
+    end: int,
+    threaded: bool,
+) -> int:
+    """Run steps ``begin <= s < end`` of imperfect robots; returns the frames written."""
+    imp = scenario.imperfections
+    settings = (
+        float(scenario.leader_speed_bound),
+        float(scenario.dt),
+        int(scenario.seed),
+        int(begin),
+        int(end),
+        int(scenario.steps),
+        int(scenario.record_every),
+        int(imp.tick_steps(scenario.dt)),
+        float(imp.dropout),
+        int(LOST_TARGET_MODES[imp.on_lost_target]),
+        float(imp.lost_timeout),
+        int(ACTUATION_MODELS[imp.actuation]),
+    )
+    robot = state.robot
+    arrays = (
+        state.pos,
+        state.vel,
+        robot["acc"],
+        robot["cmd"],
+        robot["hist"],
+        state.target,
+        state.t_select,
+        state.u_prime,
+        robot["halted"],
+        robot["exists"],
+        robot["last_d"],
+        robot["last_own"],
+        robot["lost_since"],
+        robot["lost_time"],
+        (robot["max_cmd_speed2"], robot["max_cmd_accel2"]),
+        robot["fastest"],
+        robot["noise"],
+        robot["delay"],
+        robot["time_constant"],
+        robot["fault_step"],
+        robot["fault_mode"],
+    )
+    advance = robot_loop.advance_parallel if threaded else robot_loop.advance_serial
+    written, disconnected_at = advance(
+        table,
+        arrays,
+        (scenario.leader.until, scenario.leader.velocity),
+        settings,
+        frames,
+        state.monitors,
+        state.first_time,
+        state.first_value,
+    )
+    state.disconnected_at = min(state.disconnected_at, disconnected_at)
+    return written
