@@ -472,15 +472,15 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         new_pos[0, 2] = pos[0, 2] + dt * lz
         loose = move(
             table, model, time_constant, pos, new_pos, vel, acc, cmd, exists, halted,
-            target, s, t, dt, tick_steps, bound, max_r_ratio, min_r, max_speed2, max_accel2, window_accel2,
-            first_time, first_value,
+            target, s, t, dt, tick_steps, bound, max_r_ratio, min_r, max_speed2, max_accel2,
+            window_accel2, first_time, first_value,
         )  # fmt: skip
         fastest[0] = _fastest(vel, exists, fastest[0])
-        if loose > 0 and disconnected_at == math.inf:
-            if not (tree_valid and certificate_holds(table, pos, parent, exists)):
-                tree_valid = leader_semi_connected_tree(table, pos, visited, queue, parent, exists)
-                if not tree_valid:
-                    disconnected_at = t
+        searched = loose > 0 and disconnected_at == math.inf
+        if searched and not (tree_valid and certificate_holds(table, pos, parent, exists)):
+            tree_valid = leader_semi_connected_tree(table, pos, visited, queue, parent, exists)
+            if not tree_valid:
+                disconnected_at = t
         if s % record_every == 0 or s == total_steps:
             record(
                 rec_time, rec_pos, rec_vel, rec_r, rec_theta, rec_accel, written, t, pos, vel,
