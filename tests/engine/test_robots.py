@@ -11,7 +11,7 @@ from helpers import changed
 from swarmnav.engine.driver import simulate
 from swarmnav.method.controller import FollowerController
 from swarmnav.method.guarantees import LIMIT
-from swarmnav.method.imperfections import steps_of
+from swarmnav.method.imperfections import ACTUATION_MODELS, steps_of
 from swarmnav.method.sensing_noise import missed, noisy
 from swarmnav.scenario.scenario import scenario_dict, scenario_from_dict
 
@@ -230,6 +230,20 @@ def test_the_velocity_loop_of_each_model_matches_its_hand_solution(model):
 def test_the_acceleration_limit_cuts_the_velocity_loop():
     from swarmnav.engine.robot_loop import _actuate
 
-    a = _actuate(1, 0.01, 0.001, 2.0, 3.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    a = _actuate(
+        ACTUATION_MODELS["first_order"],
+        0.01,
+        0.001,
+        2.0,
+        3.0,
+        4.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    )
     assert np.hypot(a[0], a[1]) == pytest.approx(2.0)
     assert a[0] / a[1] == pytest.approx(0.75)
