@@ -211,39 +211,30 @@ def test_a_first_order_lag_never_exceeds_the_acceleration_limit_and_lags_the_com
 
 @pytest.mark.parametrize("model", ["first_order", "second_order"])
 def test_the_velocity_loop_of_each_model_matches_its_hand_solution(model):
-    from swarmnav.engine.robot_loop import _actuate
+    from swarmnav.engine.robot_loop import _actuate, lag_rate
 
     tau, dt, a_max = 0.2, 0.001, 100.0
+    code = ACTUATION_MODELS[model]
+    rate = lag_rate(code, tau, dt)
     v, a = np.zeros(3), np.zeros(3)
     steps = 400  # 0.4 s = 2 tau of a unit step command along x
     for _ in range(steps):
-        a = np.array(
-            _actuate(1 if model == "first_order" else 2, tau, dt, a_max, 1.0, 0.0, 0.0, *v, *a)
-        )
+        a = np.array(_actuate(code, rate, dt, a_max, 1.0, 0.0, 0.0, *v, *a))
         v = v + dt * a
     t = steps * dt
-    exact = 1 - np.exp(-t / tau) if model == "first_order" else 1 - (1 + t / tau) * np.exp(-t / tau)
-    assert v[0] == pytest.approx(exact, abs=2e-3 if model == "second_order" else 1e-12)
+    if model == "first_order":  # exact at every step
+        assert v[0] == pytest.approx(1 - np.exp(-t / tau), abs=1e-12)
+    else:  # explicit Euler of 1 - (1 + t / tau) exp(-t / tau)
+        assert v[0] == pytest.approx(1 - (1 + t / tau) * np.exp(-t / tau), abs=2e-3)
     assert v[1] == v[2] == 0.0
 
 
 def test_the_acceleration_limit_cuts_the_velocity_loop():
-    from swarmnav.engine.robot_loop import _actuate
+    from swarmnav.engine.robot_loop import _actuate, lag_rate
 
-    a = _actuate(
-        ACTUATION_MODELS["first_order"],
-        0.01,
-        0.001,
-        2.0,
-        3.0,
-        4.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    )
+    code = ACTUATION_MODELS["first_order"]
+    rate = lag_rate(code, 0.01, 0.001)
+    a = _actuate(code, rate, 0.001, 2.0, 3.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     assert np.hypot(a[0], a[1]) == pytest.approx(2.0)
     assert a[0] / a[1] == pytest.approx(0.75)
+    assert a[2] == 0.0

@@ -81,45 +81,145 @@ def _detects(table, sensing, hist, s, i, j, tick, exists):
     return sx * sx + sy * sy + sz * sz <= reach * reach, sx, sy, sz
 
 
-@njit(cache=True)
-def _select(table, sensing, hist, s, tick_steps, i, tick, exists, grid_arrays, inv_cell):
-    """The agent follower ``i`` selects at tick ``tick`` (step ``s``) and the crossing
-    fraction of the tick interval; ``(NO_TARGET, inf)`` when none crossed."""
-    starts, items, mask = grid_arrays
-    h_len = hist.shape[0]
+@njit(cache=True, inline="always")
+def _crossing(table, sensing, hist, s, tick_steps, i, j, tick):
+    """When (fraction of the tick interval) follower ``i`` sensed agent ``j`` cross its sphere
+    ``rho'`` or ``rho''`` between ticks ``tick - 1`` and ``tick``; inf if it did not, or if
+    ``j`` was not sensed at both ticks."""
     noise, delay, dropout, seed = sensing[0][i], sensing[1][i], sensing[2], sensing[3]
     rho = table[i, RHO]
-    best, best_tau, best_key = NO_TARGET, math.inf, np.uint64(0)
-    buckets = np.empty(27, dtype=np.int64)
-    cx, cy, cz = grid.cell_of(
-        hist[s % h_len, i, 0], hist[s % h_len, i, 1], hist[s % h_len, i, 2], inv_cell
+    if missed(seed, tick, i, j, dropout) or missed(seed, tick - 1, i, j, dropout):
+        return math.inf
+    d1x, d1y, d1z = _sensed(hist, s, delay, i, j)
+    d1x, d1y, d1z = noisy(seed, tick, i, j, d1x, d1y, d1z, noise)
+    if d1x * d1x + d1y * d1y + d1z * d1z > rho * rho:
+        return math.inf
+    d0x, d0y, d0z = _sensed(hist, s - tick_steps, delay, i, j)
+    d0x, d0y, d0z = noisy(seed, tick - 1, i, j, d0x, d0y, d0z, noise)
+    if d0x * d0x + d0y * d0y + d0z * d0z > rho * rho:
+        return math.inf
+    return min(
+        crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, OUTER]),
+        crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, INNER]),
     )
-    for q in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, buckets)):
-        b = buckets[q]
-        for k in range(starts[b], starts[b + 1]):
-            j = items[k]
-            if j == i or not exists[j]:
-                continue
-            if missed(seed, tick, i, j, dropout) or missed(seed, tick - 1, i, j, dropout):
-                continue
-            d1x, d1y, d1z = _sensed(hist, s, delay, i, j)
-            d1x, d1y, d1z = noisy(seed, tick, i, j, d1x, d1y, d1z, noise)
-            if d1x * d1x + d1y * d1y + d1z * d1z > rho * rho:
-                continue
-            d0x, d0y, d0z = _sensed(hist, s - tick_steps, delay, i, j)
-            d0x, d0y, d0z = noisy(seed, tick - 1, i, j, d0x, d0y, d0z, noise)
-            if d0x * d0x + d0y * d0y + d0z * d0z > rho * rho:
-                continue
-            tau = min(
-                crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, OUTER]),
-                crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, INNER]),
-            )
-            if tau == math.inf or tau > best_tau + TIE_TOLERANCE:
-                continue
-            key = tie_key(seed, i, j)
-            if tau < best_tau - TIE_TOLERANCE or best == NO_TARGET or key < best_key:
-                best, best_tau, best_key = j, min(tau, best_tau), key
-    return best, best_tau
+
+
+@njit(cache=True, inline="always")
+def _consider(table, sensing, hist, s, tick_steps, tick, i, j, chosen):
+    """Offer agent ``j`` to resting follower ``i``: the earliest crossing wins, crossings
+    within :data:`TIE_TOLERANCE` of it are ranked by :func:`tie_key` (offering the same pair
+    twice changes nothing). ``chosen`` is ``(agent, fraction, key)`` arrays."""
+    best, best_tau, best_key = chosen
+    tau = _crossing(table, sensing, hist, s, tick_steps, i, j, tick)
+    if tau == math.inf or tau > best_tau[i] + TIE_TOLERANCE:
+        return
+    key = tie_key(sensing[3], i, j)
+    if tau < best_tau[i] - TIE_TOLERANCE or best[i] == NO_TARGET or key < best_key[i]:
+        best[i], best_tau[i], best_key[i] = j, min(tau, best_tau[i]), key
+
+
+@njit(cache=True)
+def select_all(
+    table, sensing, hist, s, tick_steps, tick, pos, target, exists, halted, inv_cell, near, best
+):
+    """What every resting follower selects at tick ``tick`` (step ``s``): ``best`` is
+    ``(agent, crossing fraction of the tick interval, key)`` arrays, ``NO_TARGET`` where
+    nothing crossed.
+
+    Candidates are the moving agents (:func:`_movers`) within a grid cell (``1 /
+    inv_cell``, see :func:`sensing_cell`) of the follower, tested from the movers' side as
+    in :mod:`.loop`, and the agents at rest whose distance lies within reach of the noise of
+    one of its spheres (``near``: rows of :func:`near_spheres`); no other agent's sensed
+    displacement can cross a sphere."""
+    chosen, chosen_tau, _ = best
+    near_starts, near_items = near
+    resting = np.empty(pos.shape[0], dtype=np.int64)
+    count = 0
+    for i in range(1, pos.shape[0]):
+        chosen[i], chosen_tau[i] = NO_TARGET, math.inf
+        if target[i] == NO_TARGET and exists[i] and not halted[i]:
+            resting[count] = i
+            count += 1
+    starts, items, mask = grid.build(pos, resting[:count], inv_cell)
+    movers = _movers(target, exists, halted)
+    for m in range(len(movers)):
+        j = movers[m]
+        cx, cy, cz = grid.cell_of(pos[j, 0], pos[j, 1], pos[j, 2], inv_cell)
+        for q in range(27):
+            b = grid.neighbour_bucket(cx, cy, cz, q, mask)
+            for k in range(starts[b], starts[b + 1]):
+                _consider(table, sensing, hist, s, tick_steps, tick, items[k], j, best)
+    for c in range(count):
+        i = resting[c]
+        for k in range(near_starts[i], near_starts[i + 1]):
+            if exists[near_items[k]]:
+                _consider(table, sensing, hist, s, tick_steps, tick, i, near_items[k], best)
+
+
+@njit(cache=True)
+def near_spheres(table, pos, target, noise):
+    """For every follower at rest, the other agents at rest whose distance to it is within
+    :data:`NOISE_REACH` noise deviations of its sphere ``rho'`` or ``rho''``: the only agents
+    at rest whose sensed displacement can cross them. Compressed rows ``(starts, items)``;
+    O(n) on a grid. With no noise there are none."""
+    n_agents = pos.shape[0]
+    reach = np.empty(n_agents)
+    rho_max, widest = 0.0, 0.0
+    for i in range(1, n_agents):
+        reach[i] = NOISE_REACH * noise[i]
+        rho_max = max(rho_max, table[i, RHO])
+        widest = max(widest, reach[i])
+    starts = np.zeros(n_agents + 1, dtype=np.int64)
+    if widest == 0.0:
+        return starts, np.empty(0, dtype=np.int64)
+    resting = np.empty(n_agents, dtype=np.int64)
+    count = 0
+    for i in range(1, n_agents):
+        if target[i] == NO_TARGET:
+            resting[count] = i
+            count += 1
+    inv_cell = 1.0 / (rho_max + widest)
+    g_starts, g_items, mask = grid.build(pos, resting[:count], inv_cell)
+    found = []
+    buckets = np.empty(27, dtype=np.int64)
+    for i in range(1, n_agents):
+        starts[i + 1] = starts[i]
+        if target[i] != NO_TARGET or reach[i] == 0.0:
+            continue
+        cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+        for q in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, buckets)):
+            for k in range(g_starts[buckets[q]], g_starts[buckets[q] + 1]):
+                j = g_items[k]
+                r = math.sqrt(
+                    (pos[j, 0] - pos[i, 0]) ** 2
+                    + (pos[j, 1] - pos[i, 1]) ** 2
+                    + (pos[j, 2] - pos[i, 2]) ** 2
+                )
+                near = abs(r - table[i, OUTER]) < reach[i] or abs(r - table[i, INNER]) < reach[i]
+                if j != i and near and r < table[i, RHO] + reach[i]:
+                    found.append(j)
+                    starts[i + 1] += 1
+    items = np.empty(len(found), dtype=np.int64)
+    for k in range(len(found)):
+        items[k] = found[k]
+    return starts, items
+
+
+@njit(cache=True)
+def _movers(target, exists, halted):
+    """The agents that may move: the leader, followers with a target, halted ones (their
+    delayed positions still move for a while)."""
+    count = 1
+    for i in range(1, len(target)):
+        count += exists[i] and (target[i] != NO_TARGET or halted[i])
+    members = np.empty(count, dtype=np.int64)
+    members[0] = 0
+    k = 1
+    for i in range(1, len(target)):
+        if exists[i] and (target[i] != NO_TARGET or halted[i]):
+            members[k] = i
+            k += 1
+    return members
 
 
 @njit(cache=True, inline="always")
@@ -159,8 +259,8 @@ def _tick(
     cmd,
     max_cmd_speed2,
     max_cmd_accel2,
-    grid_arrays,
-    inv_cell,
+    chosen,
+    chosen_tau,
 ):
     """Control tick at step ``s``: selection, the law or the lost-target behaviour, and the
     command monitors, for every follower. ``sensing`` is ``(noise per agent, delay per agent
@@ -176,14 +276,10 @@ def _tick(
     for i in prange(1, hist.shape[1]):
         if not exists[i] or halted[i]:
             continue
-        if target[i] == NO_TARGET and tick >= 1:
-            j, tau = _select(
-                table, sensing, hist, s, tick_steps, i, tick, exists, grid_arrays, inv_cell
-            )
-            if j != NO_TARGET:
-                target[i] = j
-                t_select[i] = (tick - 1) * period + tau * period
-                selected += 1
+        if target[i] == NO_TARGET and tick >= 1 and chosen[i] != NO_TARGET:
+            target[i] = chosen[i]
+            t_select[i] = (tick - 1) * period + chosen_tau[i] * period
+            selected += 1
         j = target[i]
         vx = vy = vz = 0.0
         if j != NO_TARGET:
@@ -215,19 +311,30 @@ def _tick(
     return selected
 
 
+@njit(cache=True)
+def lag_rate(model, time_constant, dt):
+    """The constant of :func:`_actuate` for a velocity loop of ``time_constant`` (s): the
+    natural frequency ``1 / time_constant`` (1/s) of the second-order loop, or for the
+    first-order one the rate ``(1 - exp(-dt / time_constant)) / dt`` (1/s) that makes a step
+    of ``dt`` exact."""
+    if model == ACTUATION_SECOND_ORDER:
+        return 1.0 / time_constant
+    return -math.expm1(-dt / time_constant) / dt
+
+
 @njit(cache=True, inline="always")
-def _actuate(model, time_constant, dt, accel_max, ux, uy, uz, vx, vy, vz, ax, ay, az):
+def _actuate(model, rate, dt, accel_max, ux, uy, uz, vx, vy, vz, ax, ay, az):
     """One step of the velocity loop: the robot's acceleration (m/s^2) towards command ``u``
     from velocity ``v`` (and, second order, acceleration ``a``), its size limited to
-    ``accel_max``. Returns the acceleration; the new velocity is ``v + dt * a``."""
+    ``accel_max``; ``rate`` (1/s) from :func:`lag_rate`. Returns the acceleration; the new
+    velocity is ``v + dt * a``."""
     if model == ACTUATION_SECOND_ORDER:
-        omega = 1.0 / time_constant
+        omega = rate
         bx = ax + dt * omega * (omega * (ux - vx) - 2.0 * ax)
         by = ay + dt * omega * (omega * (uy - vy) - 2.0 * ay)
         bz = az + dt * omega * (omega * (uz - vz) - 2.0 * az)
     else:  # first order, exact over the step: v -> u + (v - u) exp(-dt / tau)
-        share = -math.expm1(-dt / time_constant) / dt
-        bx, by, bz = share * (ux - vx), share * (uy - vy), share * (uz - vz)
+        bx, by, bz = rate * (ux - vx), rate * (uy - vy), rate * (uz - vz)
     size = math.sqrt(bx * bx + by * by + bz * bz)
     if size > accel_max:
         cut = accel_max / size
@@ -238,7 +345,7 @@ def _actuate(model, time_constant, dt, accel_max, ux, uy, uz, vx, vy, vz, ax, ay
 def _move(
     table,
     model,
-    time_constant,
+    lag,
     pos,
     new_pos,
     vel,
@@ -260,7 +367,7 @@ def _move(
     first_time,
     first_value,
 ):
-    """Step ``s`` for every follower: actuation (``model``, ``time_constant`` per agent, s),
+    """Step ``s`` for every follower: actuation (``model``, ``lag``: :func:`lag_rate` per agent),
     the monitors on the true state, Euler. Returns how many existing followers have no
     existing target within their sensing radius."""
     inv_bound2 = 1.0 / (bound * bound)
@@ -294,7 +401,7 @@ def _move(
             vx, vy, vz = cmd[i, 0], cmd[i, 1], cmd[i, 2]
         else:
             ax, ay, az = _actuate(
-                model, time_constant[i], dt, table[i, A], cmd[i, 0], cmd[i, 1], cmd[i, 2],
+                model, lag[i], dt, table[i, A], cmd[i, 0], cmd[i, 1], cmd[i, 2],
                 v0x, v0y, v0z, acc[i, 0], acc[i, 1], acc[i, 2],
             )  # fmt: skip
             acc[i, 0], acc[i, 1], acc[i, 2] = ax, ay, az
@@ -399,14 +506,12 @@ def _fastest(vel, exists, fastest):
 
 
 @njit(cache=True)
-def _existing(exists):
-    members = np.empty(int(exists.sum()), dtype=np.int64)
-    k = 0
-    for i in range(len(exists)):
-        if exists[i]:
-            members[k] = i
-            k += 1
-    return members
+def _resting(target, exists, halted):
+    """How many existing, working followers have no target yet."""
+    count = 0
+    for i in range(1, len(target)):
+        count += target[i] == NO_TARGET and exists[i] and not halted[i]
+    return count
 
 
 def _advance(table, robot, leader, settings, frames, monitors, first_time, first_value):
@@ -420,7 +525,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     """
     (pos, vel, acc, cmd, hist, target, t_select, u_prime, halted, exists, last_d, last_own,
      lost_since, lost_time, max_cmd, fastest, noise, delay, time_constant, fault_step,
-     fault_mode) = robot  # fmt: skip
+     fault_mode, near) = robot  # fmt: skip
     until, leader_vel = leader
     (bound, dt, seed, step_begin, step_end, total_steps, record_every, tick_steps, dropout,
      lost_mode, lost_timeout, model) = settings  # fmt: skip
@@ -436,6 +541,9 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         max_delay = max(max_delay, delay[i])
         rho_max = max(rho_max, table[i, RHO])
         noise_max = max(noise_max, noise[i])
+    lag = np.empty(n_agents)
+    for i in range(n_agents):
+        lag[i] = lag_rate(model, time_constant[i], dt)
     sensing = (noise, delay, dropout, seed)
     control = (tick_steps, dt, bound, lost_mode, lost_timeout)
     new_pos = np.empty_like(pos)
@@ -445,25 +553,31 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     tree_valid = False
     disconnected_at = math.inf
     written = 0
+    has_faults = fault_step.max() >= step_begin
+    resting = _resting(target, exists, halted)
+    best = (
+        np.full(n_agents, NO_TARGET, dtype=np.int64),
+        np.full(n_agents, math.inf),
+        np.zeros(n_agents, dtype=np.uint64),
+    )
     for s in range(step_begin, step_end):
         t = s * dt
         hist[s % h_len] = pos
-        if _apply_faults(fault_step, fault_mode, s, exists, halted):
+        if has_faults and _apply_faults(fault_step, fault_mode, s, exists, halted):
             tree_valid = False
+            resting = _resting(target, exists, halted)
         if s % tick_steps == 0:
-            resting = False
-            for i in range(1, n_agents):
-                resting = resting or (target[i] == NO_TARGET and exists[i] and not halted[i])
             cell = sensing_cell(rho_max, fastest[0], max_delay + tick_steps + 1, dt, noise_max)
             inv_cell = 1.0 / cell
-            if resting:
-                grid_arrays = grid.build(pos, _existing(exists), inv_cell)
-            else:
-                grid_arrays = grid.build(pos, np.empty(0, dtype=np.int64), inv_cell)
-            tick(
+            if resting > 0 and s >= tick_steps:
+                select_all(
+                    table, sensing, hist, s, tick_steps, s // tick_steps, pos, target, exists,
+                    halted, inv_cell, near, best,
+                )  # fmt: skip
+            resting -= tick(
                 table, sensing, control, hist, s, t, target, t_select, u_prime, halted,
                 exists, last_d, last_own, lost_since, lost_time, cmd, max_cmd_speed2,
-                max_cmd_accel2, grid_arrays, inv_cell,
+                max_cmd_accel2, best[0], best[1],
             )  # fmt: skip
         lx, ly, lz = leader_velocity(until, leader_vel, t)
         vel[0, 0], vel[0, 1], vel[0, 2] = lx, ly, lz
@@ -471,11 +585,12 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         new_pos[0, 1] = pos[0, 1] + dt * ly
         new_pos[0, 2] = pos[0, 2] + dt * lz
         loose = move(
-            table, model, time_constant, pos, new_pos, vel, acc, cmd, exists, halted,
+            table, model, lag, pos, new_pos, vel, acc, cmd, exists, halted,
             target, s, t, dt, tick_steps, bound, max_r_ratio, min_r, max_speed2, max_accel2,
             window_accel2, first_time, first_value,
         )  # fmt: skip
-        fastest[0] = _fastest(vel, exists, fastest[0])
+        if resting > 0:  # only selection needs it, and no follower rests again
+            fastest[0] = _fastest(vel, exists, fastest[0])
         searched = loose > 0 and disconnected_at == math.inf
         if searched and not (tree_valid and certificate_holds(table, pos, parent, exists)):
             tree_valid = leader_semi_connected_tree(table, pos, visited, queue, parent, exists)

@@ -98,6 +98,16 @@ def robot_arrays(scenario: Scenario, pos: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
+def _near(table: np.ndarray, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs at rest near a sphere (:func:`swarmnav.engine.robot_loop.near_spheres`), from
+    the positions and targets of the run's start, computed at its first step."""
+    robot = state.robot
+    if "near_starts" not in robot:
+        starts, items = robot_loop.near_spheres(table, state.pos, state.target, robot["noise"])
+        robot["near_starts"], robot["near_items"] = starts, items
+    return robot["near_starts"], robot["near_items"]
+
+
 def advance_robots(
     scenario: Scenario,
     table: np.ndarray,
@@ -146,6 +156,7 @@ def advance_robots(
         robot["time_constant"],
         robot["fault_step"],
         robot["fault_mode"],
+        _near(table, state),
     )
     advance = robot_loop.advance_parallel if threaded else robot_loop.advance_serial
     written, disconnected_at = advance(
