@@ -54,6 +54,20 @@ SCENARIO: dict[str, Any] = {
     "followers": [table_1_row(1), table_1_row(2)],
 }
 
+IMPERFECT: dict[str, Any] = {
+    **SCENARIO,
+    "leader": {"margin": 0.1, "segments": [{"until": 1.0, "direction": [1.0, 0.0, 0.0]}]},
+    "followers": [
+        {**table_1_row(1), "sensing_noise": 0.01, "time_constant": 0.05},
+        {**table_1_row(2), "sensing_delay": 0.02},
+    ],
+    "sensing": {"noise": 0.02, "delay": 0.03, "dropout": 0.1},
+    "control": {"rate": 50.0, "on_lost_target": "hold", "lost_timeout": 0.5},
+    "actuation": {"model": "second_order", "time_constant": 0.1},
+    "faults": [{"follower": 2, "time": 0.5, "mode": "vanish"}],
+}
+"""A scenario with every key of imperfect robots, ``leader.margin`` included."""
+
 
 def paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
     """Every key and list index under ``node``."""
@@ -131,10 +145,30 @@ def test_scenario_files(capsys: pytest.CaptureFixture[str], text: bytes) -> None
         assert_handled(swarmnav(capsys, "check", path), str(path), (0,))
 
 
+@FUZZ
+@given(text=mutated_text(IMPERFECT))
+def test_imperfect_scenario_files(capsys: pytest.CaptureFixture[str], text: bytes) -> None:
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "fuzzed.toml"
+        path.write_bytes(text)
+        assert_handled(swarmnav(capsys, "check", path), str(path), (0,))
+
+
 @pytest.fixture(scope="module")
 def swarm_csv() -> bytes:
     with tempfile.TemporaryDirectory() as folder:
         return write_swarm(random_swarm(4, seed=1), Path(folder) / "swarm.csv").read_bytes()
+
+
+@pytest.fixture(scope="module")
+def imperfect_csv() -> bytes:
+    """A swarm table with the followers' own imperfections as columns (one cell empty)."""
+    table = random_swarm(4, seed=1)
+    table["sensing_noise"] = [0.01, 0.0, None, 0.2]
+    table["sensing_delay"] = 0.03
+    table["time_constant"] = [0.1, 0.2, 0.3, 0.4]
+    with tempfile.TemporaryDirectory() as folder:
+        return write_swarm(table, Path(folder) / "swarm.csv").read_bytes()
 
 
 CELLS = st.one_of(
@@ -177,6 +211,22 @@ def test_swarm_tables(capsys: pytest.CaptureFixture[str], swarm_csv: bytes, data
         assert_handled(swarmnav(capsys, "check", path), "swarm.csv", (0,))
 
 
+@FUZZ
+@given(data=st.data())
+def test_imperfect_swarm_tables(
+    capsys: pytest.CaptureFixture[str], imperfect_csv: bytes, data
+) -> None:
+    table = data.draw(mutated_table(imperfect_csv))
+    with tempfile.TemporaryDirectory() as folder:
+        (Path(folder) / "swarm.csv").write_bytes(table)
+        # the leader and faults of SCENARIO, so that every problem is the table's
+        scenario = {**IMPERFECT, "leader": SCENARIO["leader"], "faults": []}
+        scenario["followers"] = {"file": "swarm.csv"}
+        path = Path(folder) / "fleet.toml"
+        path.write_text(to_toml(scenario))
+        assert_handled(swarmnav(capsys, "check", path), "swarm.csv", (0,))
+
+
 SWEEP: dict[str, Any] = {
     "base": "base.toml",
     "seed": 1,
@@ -209,6 +259,8 @@ def test_the_fuzzers_reach_both_outcomes(capsys: pytest.CaptureFixture[str]) -> 
         (root / "base.toml").write_text(to_toml(SCENARIO))
         (root / "sweep.toml").write_text(to_toml(SWEEP))
         assert swarmnav(capsys, "check", root / "base.toml")[0] == 0
+        (root / "imperfect.toml").write_text(to_toml(IMPERFECT))
+        assert swarmnav(capsys, "check", root / "imperfect.toml")[0] == 0
         done = swarmnav(capsys, "sweep", root / "sweep.toml", "--out", root / "r", "-w", "1", "-q")
         assert done[0] == 0, done[2]
 

@@ -11,6 +11,7 @@ import pytest
 from matplotlib.figure import Figure
 
 import swarmnav as sn
+from swarmnav.method.imperfections import Imperfections
 from swarmnav.viz import figures as plots
 from swarmnav.viz import style
 
@@ -389,3 +390,50 @@ def test_worst_followers_by_hand():
 
     values = np.array([[0.0, 0.2, np.nan, 0.9], [0.0, 0.5, np.nan, 0.1]])
     assert worst_followers(values, 3).tolist() == [3, 1, 2]  # 0.9, 0.5, never
+
+
+@pytest.fixture(scope="module")
+def imperfect_result() -> sn.SimulationResult:
+    """The paper's first three followers for 5 s, commanded at 20 Hz through a 0.3 s lag."""
+    sc = sn.load_scenario("paper")
+    imperfections = Imperfections(rate=20.0, actuation="first_order", time_constant=0.3)
+    followers = sc.followers[:3]
+    return sn.simulate(
+        sc.with_changes(
+            followers=followers,
+            positions=sn.generate_placement(followers, seed=1),
+            duration=5.0,
+            imperfections=imperfections,
+        )
+    )
+
+
+def _maxima_markers(ax) -> list[np.ndarray]:
+    """The y offsets of the scatter collections drawn at the right edge of a ratio figure."""
+    end = ax.get_xlim()[1]
+    return [
+        c.get_offsets()[:, 1]
+        for c in ax.collections
+        if len(c.get_offsets()) and np.all(np.asarray(c.get_offsets())[:, 0] == end)
+    ]
+
+
+@pytest.mark.parametrize(
+    ("name", "actual", "command"),
+    [
+        ("speed_ratio", "max_speed_ratio", "max_command_speed_ratio"),
+        ("accel_ratio", "max_accel_ratio", "max_command_accel_ratio"),
+    ],
+)
+def test_imperfect_ratio_figures_mark_both_maxima(imperfect_result, result, name, actual, command):
+    ax = plots.FIGURES[name](imperfect_result, None).axes[0]
+    rings, crosses = _maxima_markers(ax)
+    np.testing.assert_array_equal(rings, getattr(imperfect_result, actual)[1:])
+    np.testing.assert_array_equal(crosses, getattr(imperfect_result, command)[1:])
+    assert not np.array_equal(rings, crosses)  # the lag: the robot does not do what it is told
+    assert ax.get_ylim()[1] >= crosses.max()
+    labels = {t.get_text() for t in ax.get_legend().get_texts()}
+    assert {"max, actual", "max, commanded"} <= labels
+    ideal = plots.FIGURES[name](result, None).axes[0]  # ideal robots: the paper's figure
+    assert _maxima_markers(ideal) == []
+    assert "max, commanded" not in {t.get_text() for t in ideal.get_legend().get_texts()}

@@ -21,6 +21,7 @@ from ..method.parameters import (
     table_max_stable_dt,
 )
 from ..method.placement import assumption1_problems
+from ..results.report import imperfections_entry
 from ..scenario.random_swarm import MAX_RANDOM_FOLLOWERS
 from ..scenario.scenario import Scenario, builtin_names, builtin_text, load_scenario, summarize
 from ..scenario.schema import MAX_SEED
@@ -257,8 +258,10 @@ def _check_summary(sc: Scenario, problems: list[str]) -> dict[str, Any]:
         "leader_speed_bound": sc.leader_speed_bound,
         "leader_speed_bounds": bounds,
         "leader_speed": sc.leader_speed,
-        "guarantees_apply": not sc.unsafe,
+        "leader_margin": sc.leader_margin,
+        "guarantees_apply": sc.guarantees_apply,
         "unsafe_reasons": sc.unsafe_reasons,
+        "imperfections": imperfections_entry(sc),
         "dt": sc.dt,
         "max_stable_dt": table_max_stable_dt(sc.table),
         "steps": sc.steps,
@@ -296,9 +299,15 @@ def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
     console = Console()
     console.print(f"[bold]{sc.source}[/]: {sc.n} followers, {sc.steps} steps of {sc.dt:g} s")
     too_fast = sc.leader_speed > sc.leader_speed_bound * LIMIT
+    from_margin = (
+        ""
+        if sc.leader_margin is None
+        else f" (from leader.margin = {sc.leader_margin:g} m: every follower kept that far "
+        "from both of its distance bounds, Theorem 1)"
+    )
     console.print(
         f"leader speed bound U_leader = min V_i = {sc.leader_speed_bound:.6g} m/s "
-        f"({sc.gains} gains); leader speed {sc.leader_speed:.6g} m/s"
+        f"({sc.gains} gains); leader speed {sc.leader_speed:.6g} m/s{from_margin}"
         + ("" if not too_fast else " [red](above the bound: guarantees do not apply)[/]")
     )
     bounds = summary["leader_speed_bounds"]
@@ -350,32 +359,75 @@ def _print_check(sc: Scenario, summary: dict[str, Any]) -> None:
         console.print("every follower reachable from the leader through band links: [green]yes[/]")
     for reason in summary["unsafe_reasons"]:
         console.print(f"[red]outside the guarantees[/]: {escape(reason)}")
+    _print_imperfections(console, summary["imperfections"])
+
+
+def _print_imperfections(console: Console, entry: dict[str, Any]) -> None:
+    """Two lines for imperfect robots (none for ideal ones): what is modelled, and that the
+    guarantees are then measured, not proven."""
+    if entry["ideal"]:
+        return
+    console.print(f"imperfect robots: {escape(describe_imperfections(entry))}", soft_wrap=True)
+    console.print(
+        "[yellow]with imperfect robots the guarantees are measured on the run, not proven "
+        "(the theorems assume ideal robots)[/]",
+        soft_wrap=True,
+    )
+
+
+def describe_imperfections(entry: dict[str, Any]) -> str:
+    """One line naming what differs from ideal robots in an :func:`imperfections_entry`."""
+    sensing, control, actuation = entry["sensing"], entry["control"], entry["actuation"]
+    parts = []
+    if sensing["noise"]:
+        parts.append(f"sensing noise {sensing['noise']:g} m")
+    if sensing["delay"]:
+        parts.append(
+            f"sensing delay {sensing['delay']:g} s ({entry['simulated_delay']:g} s simulated)"
+        )
+    if sensing["dropout"]:
+        parts.append(f"dropout {sensing['dropout']:g}")
+    if control["rate"] is not None:
+        parts.append(f"commands at {control['rate']:g} Hz (every {entry['tick_period']:g} s)")
+    if control["on_lost_target"] == "hold":
+        parts.append(f"a lost target held for {control['lost_timeout']:g} s")
+    if actuation["model"] != "ideal":
+        parts.append(f"{actuation['model']} actuation ({actuation['time_constant']:g} s)")
+    for key, values in entry.get("per_follower", {}).items():
+        own = [str(i) for i, v in enumerate(values, start=1) if v is not None]
+        parts.append(f"own {key} for follower{'s' if len(own) > 1 else ''} {_few(own)}")
+    verbs = {"stop": "stops", "vanish": "vanishes"}
+    for fault in entry["faults"]:
+        parts.append(f"follower {fault['follower']} {verbs[fault['mode']]} at {fault['time']:g} s")
+    return "; ".join(parts)
+
+
+def _few(items: list[str], limit: int = 5) -> str:
+    more = f" and {len(items) - limit} more" if len(items) > limit else ""
+    return ", ".join(items[:limit]) + more
 
 
 def _print_summary(result: Any, out: Path) -> None:
     report = result.report
     console = Console()
-    table = Table(
-        "follower",
-        "target",
-        "t_select [s]",
-        "max r/rho",
-        "min r [m]",
-        "max |u|/U_L",
-        "max |du/dt|/A",
-        title=f"{report['scenario']}: {report['steps']} steps",
-    )
+    ideal = report["imperfections"]["ideal"]
+    columns = ["follower", "target", "t_select [s]", "max r/rho", "min r [m]"]
+    columns += ["max |u|/U_L", "max |du/dt|/A"]
+    if not ideal:  # what the robots did, then what they were commanded
+        columns += ["cmd |u|/U_L", "cmd |du/dt|/A", "lost [s]", "fault"]
+    table = Table(*columns, title=f"{report['scenario']}: {report['steps']} steps")
     shown = _summary_rows(report["followers"])
     for f in shown:
-        table.add_row(
-            str(f["number"]),
-            "-" if f["target"] is None else str(f["target"]),
-            _fmt(f["t_select"]),
-            _fmt(f["max_distance_ratio"]),
-            _fmt(f["min_distance"]),
-            _fmt(f["max_speed_ratio"]),
-            _fmt(f["max_accel_ratio"]),
-        )
+        cells = [str(f["number"]), "-" if f["target"] is None else str(f["target"])]
+        keys = ["t_select", "max_distance_ratio", "min_distance", "max_speed_ratio"]
+        keys += ["max_accel_ratio"]
+        if not ideal:
+            keys += ["max_command_speed_ratio", "max_command_accel_ratio", "lost_target_time"]
+        cells += [_fmt(f[key]) for key in keys]
+        if not ideal:
+            fault = f["fault"]
+            cells.append("-" if fault is None else f"{fault['mode']} at {fault['time']:g} s")
+        table.add_row(*cells)
     console.print(table)
     if len(shown) < len(report["followers"]):
         selected = sum(f["target"] is not None for f in report["followers"])
@@ -386,8 +438,9 @@ def _print_summary(result: Any, out: Path) -> None:
     for name, entry in report["guarantees"].items():
         status = "[green]held[/]" if entry["held"] else f"[red]broke[/] {entry['first_violation']}"
         console.print(f"{name:13s} {status}")
-    if not report["guarantees_apply"]:
+    if result.scenario.unsafe:
         console.print("[yellow]allow_unsafe: the guarantees do not apply to this run[/]")
+    _print_imperfections(console, report["imperfections"])
     console.print(f"wrote {out}/report.json, trajectory.npz and figures")
 
 

@@ -142,6 +142,26 @@ class Imperfections:
             }
         return tables
 
+    @classmethod
+    def from_dict(cls, tables: dict[str, Any]) -> Imperfections:
+        """The imperfections whose :meth:`as_dict` is ``tables`` (its inverse)."""
+        sensing, control, actuation = tables["sensing"], tables["control"], tables["actuation"]
+        return cls(
+            noise=sensing["noise"],
+            delay=sensing["delay"],
+            dropout=sensing["dropout"],
+            rate=control["rate"],
+            on_lost_target=control["on_lost_target"],
+            lost_timeout=control["lost_timeout"],
+            actuation=actuation["model"],
+            time_constant=actuation["time_constant"],
+            faults=tuple(Fault(f["follower"], f["time"], f["mode"]) for f in tables["faults"]),
+            per_follower={
+                key: tuple(math.nan if v is None else v for v in values)
+                for key, values in tables.get("per_follower", {}).items()
+            },
+        )
+
 
 IDEAL = Imperfections()
 """The paper's robots."""

@@ -9,10 +9,12 @@ import numpy as np
 
 from ..frames.metrics import METRIC_NAMES
 from ..method.guarantees import GUARANTEES, RULES
+from ..method.imperfections import steps_of
 from ..method.parameters import PARAMETER_NAMES
 from ..util.version import __version__
 
 if TYPE_CHECKING:  # annotations only
+    from ..scenario.scenario import Scenario
     from .result import SimulationResult
 
 
@@ -20,13 +22,16 @@ def build_report(result: SimulationResult) -> dict[str, Any]:
     """The report dict of ``result``; every value is JSON-serialisable."""
     sc = result.scenario
     connectivity = result.violations["connectivity"]
+    faults = {f.follower: {"time": f.time, "mode": f.mode} for f in sc.imperfections.faults}
     return {
         "swarmnav_version": __version__,
         "scenario": sc.source,
         "n_followers": sc.n,
         "leader_speed_bound": sc.leader_speed_bound,
         "leader_speed": sc.leader_speed,
-        "guarantees_apply": not sc.unsafe,
+        "leader_margin": sc.leader_margin,
+        "guarantees_apply": sc.guarantees_apply,
+        "imperfections": imperfections_entry(sc),
         "gains": sc.gains,
         "dt": sc.dt,
         "duration": sc.duration,
@@ -41,11 +46,36 @@ def build_report(result: SimulationResult) -> dict[str, Any]:
         "guarantees": {name: _guarantee(result, name) for name in GUARANTEES},
         "metrics": _metrics_entry(result),
         "followers": [
-            _follower_entry(result, i, detailed=sc.n <= DETAILED_FOLLOWERS)
+            _follower_entry(result, i, sc.n <= DETAILED_FOLLOWERS, faults)
             for i in range(1, sc.n + 1)
         ],
         "wall_time_s": result.wall_time,
     }
+
+
+def imperfections_entry(sc: Scenario) -> dict[str, Any]:
+    """The robots' imperfections as the report (and ``check --json``) gives them: ``ideal``,
+    the scenario's tables (:meth:`~swarmnav.method.imperfections.Imperfections.as_dict`),
+    and what was simulated of them: ``tick_period`` (s between control ticks, whole steps of
+    ``dt``) and ``simulated_delay`` (s, ``sensing.delay`` rounded to whole steps)."""
+    imp = sc.imperfections
+    return {
+        "ideal": imp.ideal,
+        **imp.as_dict(),
+        "tick_period": imp.tick_steps(sc.dt) * sc.dt,
+        "simulated_delay": float(steps_of(imp.delay, sc.dt)) * sc.dt,
+    }
+
+
+def command_ratios(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
+    """Per agent, max ``|u_cmd|/U_leader`` and max ``|du_cmd/dt|/A`` of the commands; for a
+    result without them (saved before imperfect robots) those of the actual velocity, which
+    ideal robots follow exactly."""
+    speed, accel = result.max_command_speed_ratio, result.max_command_accel_ratio
+    return (
+        result.max_speed_ratio if speed is None else speed,
+        result.max_accel_ratio if accel is None else accel,
+    )
 
 
 def _guarantee(result: SimulationResult, name: str) -> dict[str, Any]:
@@ -58,6 +88,9 @@ def _guarantee(result: SimulationResult, name: str) -> dict[str, Any]:
     }
     if name in maxima:
         entry["max_ratio"] = _finite_max(maxima[name][1:])
+    commands = dict(zip(("speed", "acceleration"), command_ratios(result), strict=True))
+    if name in commands:
+        entry["max_command_ratio"] = _finite_max(commands[name][1:])
     if name == "distance":
         entry["min_distance"] = _finite_min(result.min_distance[1:])
     entry["first_violation"] = None if violation is None else _violation_entry(result, name)
@@ -116,9 +149,13 @@ DETAILED_FOLLOWERS = 1000
 """Up to this many followers, each report entry also repeats its parameters and gains."""
 
 
-def _follower_entry(result: SimulationResult, i: int, detailed: bool) -> dict[str, Any]:
+def _follower_entry(
+    result: SimulationResult, i: int, detailed: bool, faults: dict[int, dict[str, Any]]
+) -> dict[str, Any]:
     follower = result.scenario.followers[i - 1]
     target = int(result.targets[i])
+    speed, accel = command_ratios(result)
+    lost = result.lost_target_time
     entry = {
         "number": i,
         "target": None if target < 0 else ("leader" if target == 0 else target),
@@ -127,6 +164,10 @@ def _follower_entry(result: SimulationResult, i: int, detailed: bool) -> dict[st
         "min_distance": _number(result.min_distance[i]),
         "max_speed_ratio": float(result.max_speed_ratio[i]),
         "max_accel_ratio": float(result.max_accel_ratio[i]),
+        "max_command_speed_ratio": float(speed[i]),
+        "max_command_accel_ratio": float(accel[i]),
+        "lost_target_time": 0.0 if lost is None else float(lost[i]),
+        "fault": faults.get(i),
     }
     if detailed:
         entry["parameters"] = {name: getattr(follower, name) for name in PARAMETER_NAMES}

@@ -6,6 +6,7 @@ Every file is written to a temporary name in its folder and renamed into place, 
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 import zipfile
@@ -17,6 +18,7 @@ import numpy as np
 
 from ..frames.metrics import METRIC_NAMES
 from ..frames.store import FRAME_FIELDS
+from ..method.imperfections import Imperfections
 from ..method.leader import LeaderPath
 from ..method.parameters import PARAMETER_NAMES, Follower, gain_columns
 from ..scenario.scenario import Scenario
@@ -37,6 +39,8 @@ RESULT_ARRAYS = (
     "max_accel_ratio",
 )
 """The result's arrays, saved and read back under their own names (frames first)."""
+ROBOT_ARRAYS = ("max_command_speed_ratio", "max_command_accel_ratio", "lost_target_time")
+"""The result's arrays that runs saved before imperfect robots lack (then None when read)."""
 
 
 def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
@@ -66,12 +70,14 @@ def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
         "placement_generated": np.bool_(sc.placement_generated),
         "source": np.array(sc.source),
         "description": np.array(sc.description),
+        "imperfections": np.array(json.dumps(sc.imperfections.as_dict())),
+        "leader_margin": np.float64(np.nan if sc.leader_margin is None else sc.leader_margin),
         "violation_names": np.array(list(result.violations)),
         "violations": np.array([_violation_row(v) for v in result.violations.values()]),
         "wall_time": np.float64(result.wall_time),
         **{
             name: np.asarray(getattr(result, name))
-            for name in METRIC_NAMES
+            for name in (*METRIC_NAMES, *ROBOT_ARRAYS)
             if getattr(result, name) is not None
         },
     }
@@ -103,6 +109,8 @@ def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
         description=str(data["description"]),
         placement_generated=bool(data["placement_generated"]),
         gains=str(data["gains_kind"]) if "gains_kind" in data else "paper",
+        imperfections=_imperfections(data.get("imperfections")),
+        leader_margin=_optional_float(data.get("leader_margin")),
     )
     violations = {
         str(name): None
@@ -114,7 +122,7 @@ def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
         scenario=scenario,
         **{name: data[name] for name in RESULT_ARRAYS},
         violations=violations,
-        **{name: np.asarray(data[name]) for name in METRIC_NAMES if name in data},
+        **{name: np.asarray(data[name]) for name in (*METRIC_NAMES, *ROBOT_ARRAYS) if name in data},
         wall_time=float(data["wall_time"]),
     )
 
@@ -218,6 +226,20 @@ def load_run(run_dir: str | Path) -> SimulationResult:
 
 def _optional_count(value: Any) -> int | None:
     return None if value is None or int(value) < 0 else int(value)
+
+
+def _optional_float(value: Any) -> float | None:
+    return None if value is None or np.isnan(value) else float(value)
+
+
+def _imperfections(text: Any) -> Imperfections:
+    """The scenario's imperfections from their JSON (ideal robots for runs saved before)."""
+    if text is None:
+        return Imperfections()
+    try:
+        return Imperfections.from_dict(json.loads(str(text)))
+    except (TypeError, AttributeError) as error:  # valid JSON of another shape
+        raise ValueError(f"imperfections: {error}") from None
 
 
 def _h5_value(dataset: Any) -> np.ndarray:

@@ -54,7 +54,7 @@ from .schema import (
     ScenarioFile,
     TablesOnly,
 )
-from .swarm_table import read_swarm
+from .swarm_table import Overrides, read_swarm
 
 SMALL_SWARM = 48
 """Swarms up to this many followers get their metrics at every recorded frame by default."""
@@ -95,6 +95,8 @@ class Scenario:
     imperfections: Imperfections = field(default_factory=Imperfections)
     """How the robots differ from the paper's ideal ones (``[sensing]``, ``[control]``,
     ``[actuation]``, ``[[faults]]``)."""
+    leader_margin: float | None = None
+    """``leader.margin`` (m) when it set the leader's speed (:func:`_leader_speed`)."""
 
     @property
     def n(self) -> int:
@@ -278,7 +280,7 @@ def scenario_from_dict(
     _check_steps(spec, source)
     if base_dir is None:
         base_dir = Path(source).parent if Path(source).is_file() else Path(".")
-    followers, given = _swarm(spec, source, Path(base_dir))
+    followers, given, overrides = _swarm(spec, source, Path(base_dir))
     table = parameter_table(followers, spec.method.gains)
     bound = table_leader_speed_bound(table)
     leader = _leader(spec.leader, _leader_speed(spec, followers, bound, source), source)
@@ -310,7 +312,10 @@ def scenario_from_dict(
         placement_generated=generated,
         gains=spec.method.gains,
         placement_source=where if where != source else "",
-        imperfections=_imperfections(spec, len(followers), source),
+        imperfections=_imperfections(
+            spec, overrides, len(followers), source, where if swarm_file else None
+        ),
+        leader_margin=spec.leader.margin,
     )
     scenario.__dict__["table"] = table  # the cached property, already computed
     reasons = scenario.unsafe_reasons
@@ -367,8 +372,9 @@ def _validated(data: dict[str, Any], source: str) -> ScenarioFile:
 
 def _swarm(
     spec: ScenarioFile, source: str, base_dir: Path
-) -> tuple[tuple[Follower, ...], np.ndarray | None]:
-    """The followers and, if every one has a position, their positions (n, 3)."""
+) -> tuple[tuple[Follower, ...], np.ndarray | None, Overrides]:
+    """The followers, their positions (n, 3) if every one has one, and their per-follower
+    imperfections (:data:`swarmnav.method.imperfections.PER_FOLLOWER_KEYS`)."""
     if isinstance(spec.followers, list):
         given = [t.position is not None for t in spec.followers]
         if any(given) and not all(given):
@@ -379,7 +385,7 @@ def _swarm(
                 "missing while other followers have one (give every follower a position or none)",
             )
         positions = np.array([t.position for t in spec.followers]) if all(given) else None
-        return _followers(spec.followers, source), positions
+        return _followers(spec.followers, source), positions, _table_overrides(spec.followers)
     if spec.followers.file is not None:
         return read_swarm(_swarm_path(spec, base_dir))
     generator = spec.followers.random
@@ -387,9 +393,19 @@ def _swarm(
     seed = spec.simulation.seed if generator.seed is None else generator.seed
     try:
         ranges = {name: (lo, hi) for name, (lo, hi) in generator.ranges.items()}
-        return tuple(random_followers(generator.n, seed=seed, **ranges)), None
+        return tuple(random_followers(generator.n, seed=seed, **ranges)), None, {}
     except ParameterError as error:
         raise ScenarioError(source, f"followers.random.ranges.{error.field}", error.rule) from None
+
+
+def _table_overrides(tables: Sequence[FollowerTable]) -> Overrides:
+    """The per-follower imperfections of ``[[followers]]`` tables (NaN where not given)."""
+    overrides = {}
+    for key in PER_FOLLOWER_KEYS:
+        values = [getattr(t, key) for t in tables]
+        if any(v is not None for v in values):
+            overrides[key] = tuple(math.nan if v is None else v for v in values)
+    return overrides
 
 
 def _swarm_path(spec: ScenarioFile, base_dir: Path) -> Path:
@@ -432,8 +448,12 @@ def _leader_speed(
     return speed
 
 
-def _imperfections(spec: ScenarioFile, n: int, source: str) -> Imperfections:
-    """The robots' imperfections, checked against the swarm and the time step."""
+def _imperfections(
+    spec: ScenarioFile, per_follower: Overrides, n: int, source: str, swarm_table: str | None
+) -> Imperfections:
+    """The robots' imperfections, with the followers' own values ``per_follower`` (from the
+    scenario's ``[[followers]]`` tables, or from its swarm table ``swarm_table``), checked
+    against the swarm and the time step."""
     dt = spec.simulation.dt
     sensing, control, actuation = spec.sensing, spec.control, spec.actuation
     if control.rate is not None and control.rate * dt > 1.0 + 1e-9:
@@ -442,12 +462,6 @@ def _imperfections(spec: ScenarioFile, n: int, source: str) -> Imperfections:
             "control.rate",
             f"must be at most 1 / dt = {1.0 / dt:g} Hz (commands cannot change within a step)",
         )
-    per_follower = {}
-    if isinstance(spec.followers, list):
-        for key in PER_FOLLOWER_KEYS:
-            values = [getattr(t, key) for t in spec.followers]
-            if any(v is not None for v in values):
-                per_follower[key] = tuple(math.nan if v is None else v for v in values)
     imperfections = Imperfections(
         noise=sensing.noise,
         delay=sensing.delay,
@@ -462,21 +476,44 @@ def _imperfections(spec: ScenarioFile, n: int, source: str) -> Imperfections:
     )
     delays = imperfections.follower_values("sensing_delay", sensing.delay, n)
     if delays.max() / dt > MAX_DELAY_STEPS:
+        where = _own(
+            per_follower, "sensing_delay", delays / dt > MAX_DELAY_STEPS, source, swarm_table
+        )
         raise ScenarioError(
-            source, "sensing.delay", f"at most {MAX_DELAY_STEPS} steps of dt are allowed"
+            *(where or (source, "sensing.delay")),
+            f"at most {MAX_DELAY_STEPS} steps of dt are allowed (got {delays.max() / dt:.6g})",
         )
     constants = imperfections.follower_values("time_constant", actuation.time_constant, n)
     if actuation.model == "second_order" and constants.min() < 2.0 * dt:
+        where = _own(per_follower, "time_constant", constants < 2.0 * dt, source, swarm_table)
         raise ScenarioError(
-            source,
-            "actuation.time_constant",
+            *(where or (source, "actuation.time_constant")),
             f"must be at least 2 dt = {2.0 * dt:g} s for the second-order model "
             "(explicit Euler is unstable faster than that)",
         )
     if np.any(constants <= 0.0):
         number = int(np.argmax(constants <= 0.0)) + 1
-        raise ScenarioError(source, f"follower {number}: time_constant", "must be > 0")
+        raise ScenarioError(
+            source,
+            f"follower {number}: time_constant",
+            f"must be > 0 (got {constants[number - 1]:g})",
+        )
     return imperfections
+
+
+def _own(
+    per_follower: Overrides, key: str, broken: np.ndarray, source: str, swarm_table: str | None
+) -> tuple[str, str] | None:
+    """Where the first follower in ``broken`` gave its own ``key`` (``row 3, column key`` of
+    the swarm table, or ``follower 3: key`` of ``source``), or None if it took the
+    scenario's."""
+    number = int(np.argmax(broken)) + 1
+    own = per_follower.get(key)
+    if own is None or math.isnan(own[number - 1]):
+        return None
+    if swarm_table is not None:
+        return swarm_table, f"row {number}, column {key}"
+    return source, f"follower {number}: {key}"
 
 
 def _faults(spec: ScenarioFile, n: int, source: str) -> tuple[Fault, ...]:

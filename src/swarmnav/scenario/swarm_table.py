@@ -1,8 +1,12 @@
 """Swarms as tables: one row per follower in a CSV or Parquet file, and random swarms.
 
 Columns are the follower keys (``sensing_radius, outer_radius, inner_radius, min_radius,
-max_speed, max_accel, k, sigma``) and optionally ``x, y, z`` (m), the initial position. Row
-``r`` (1-based, header not counted) is follower ``r``.
+max_speed, max_accel, k, sigma``), optionally ``x, y, z`` (m), the initial position, and
+optionally the per-follower imperfections ``sensing_noise`` (m), ``sensing_delay`` (s) and
+``time_constant`` (s) (:data:`swarmnav.method.imperfections.PER_FOLLOWER_KEYS`), which override
+the scenario's ``sensing.noise``, ``sensing.delay`` and ``actuation.time_constant`` for that
+follower (an empty cell keeps the scenario's value). Row ``r`` (1-based, header not counted)
+is follower ``r``.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..method.imperfections import PER_FOLLOWER_KEYS
 from ..method.parameters import PARAMETER_NAMES, Follower, parameter_problem
 from ..method.placement import generate_placement
 from ..util.errors import ScenarioError
@@ -22,17 +27,24 @@ if TYPE_CHECKING:
 
 POSITION_COLUMNS = ("x", "y", "z")
 SUFFIXES = (".csv", ".parquet", ".pq")
+Overrides = dict[str, tuple[float, ...]]
+"""Per-follower imperfections by key of ``PER_FOLLOWER_KEYS``, one value per follower (NaN:
+the scenario's value), as :attr:`swarmnav.method.imperfections.Imperfections.per_follower`."""
 
 
-def read_swarm(path: str | Path) -> tuple[tuple[Follower, ...], np.ndarray | None]:
-    """Followers (and their positions, shape (n, 3), if the file has ``x, y, z``) from a
-    CSV or Parquet file. Raises :class:`ScenarioError` naming the file, row and column."""
+def read_swarm(path: str | Path) -> tuple[tuple[Follower, ...], np.ndarray | None, Overrides]:
+    """Followers, their positions (shape (n, 3), if the file has ``x, y, z``, else None) and
+    the per-follower imperfections of its optional columns, from a CSV or Parquet file.
+    Raises :class:`ScenarioError` naming the file, row and column."""
     path = Path(path)
     frame = _read_frame(path)
     source = str(path)
     columns = {str(c).strip(): frame[c] for c in frame.columns}
     _check_columns(columns, source)
-    values = {name: _numbers(columns[name], name, source) for name in columns}
+    values = {
+        name: _numbers(columns[name], name, source, empty_ok=name in PER_FOLLOWER_KEYS)
+        for name in columns
+    }
     if len(frame) == 0:
         raise ScenarioError(source, "", "has no rows (one row per follower is needed)")
     problem = parameter_problem({name: values[name] for name in PARAMETER_NAMES})
@@ -46,7 +58,27 @@ def read_swarm(path: str | Path) -> tuple[tuple[Follower, ...], np.ndarray | Non
     positions = None
     if "x" in values:
         positions = np.column_stack([values[c] for c in POSITION_COLUMNS])
-    return followers, positions
+    return followers, positions, _overrides(values, source)
+
+
+def _overrides(values: dict[str, np.ndarray], source: str) -> Overrides:
+    """The per-follower imperfection columns, checked: finite, ``>= 0`` (``time_constant``
+    ``> 0``); empty cells are NaN."""
+    overrides = {}
+    for name in PER_FOLLOWER_KEYS:
+        if name not in values:
+            continue
+        column = values[name]
+        positive = name == "time_constant"
+        bad = column <= 0.0 if positive else column < 0.0
+        if bad.any():
+            row = int(np.flatnonzero(bad)[0])
+            rule = "must be > 0" if positive else "must be >= 0"
+            raise ScenarioError(
+                source, f"row {row + 1}, column {name}", f"{rule} (got {column[row]:g})"
+            )
+        overrides[name] = tuple(column.tolist())
+    return overrides
 
 
 def random_swarm(
@@ -103,7 +135,7 @@ def _read_frame(path: Path) -> pd.DataFrame:
 
 
 def _check_columns(columns: dict[str, pd.Series], source: str) -> None:
-    allowed = set(PARAMETER_NAMES) | set(POSITION_COLUMNS)
+    allowed = set(PARAMETER_NAMES) | set(POSITION_COLUMNS) | set(PER_FOLLOWER_KEYS)
     for name in columns:
         if name not in allowed:
             raise ScenarioError(source, f"column {name}", "unknown column")
@@ -116,13 +148,16 @@ def _check_columns(columns: dict[str, pd.Series], source: str) -> None:
         raise ScenarioError(source, f"column {missing}", "give all of x, y, z or none")
 
 
-def _numbers(column: pd.Series, name: str, source: str) -> np.ndarray:
+def _numbers(column: pd.Series, name: str, source: str, empty_ok: bool = False) -> np.ndarray:
     """The column as floats; a row that is not a finite number (a boolean included) raises
-    :class:`ScenarioError`. Only a column of mixed types is looked at value by value."""
+    :class:`ScenarioError`, except, with ``empty_ok``, an empty cell (NaN). Only a column of
+    mixed types is looked at value by value."""
     import pandas as pd
 
     values = pd.to_numeric(column, errors="coerce").to_numpy(dtype=float)
     bad = ~np.isfinite(values)
+    if empty_ok:
+        bad &= ~column.isna().to_numpy(dtype=bool)
     if column.dtype == bool:
         bad[:] = True
     elif column.dtype == object:

@@ -94,18 +94,22 @@ def _ratio_plot(
     ax: Axes | None,
     fit: bool = False,
     before_key: Callable[[Axes], None] | None = None,
+    maxima: tuple[np.ndarray, np.ndarray] | None = None,
     **style: object,
 ) -> Figure:
     """A dimensionless indicator per follower against time, with its bound 1 dashed.
 
     With ``fit`` the y-axis is fitted to the data when its peak is under half the bound, and
     the bound, then above the axis, is named at the top with the peak's share of it.
-    ``before_key`` draws more on the axes before the legend is made.
+    ``before_key`` draws more on the axes before the legend is made. ``maxima`` (per agent,
+    shape (n+1,) each: the actual and the commanded maximum over the run) are marked at the
+    right edge (:func:`_maxima_marks`).
     """
     fig, ax = _axes(ax)
     _follower_lines(result, values, ax, **style)
     ax.axhline(1.0, color="black", ls="--", lw=1.0, label="bound 1")
-    finite = values[:, 1:][np.isfinite(values[:, 1:])]
+    shown = [values[:, 1:]] + ([] if maxima is None else [m[1:] for m in maxima])
+    finite = np.concatenate([v[np.isfinite(v)].ravel() for v in shown])
     peak = float(finite.max()) if finite.size else 0.0
     top = max(1.0, peak)
     if fit and 0.0 < peak < 0.5:
@@ -113,12 +117,44 @@ def _ratio_plot(
         ax.set_ylim(-0.02 * peak, 1.25 * peak)  # room for the note above the peak
     else:
         ax.set_ylim(-0.02 * top, 1.08 * top)  # a follower at rest (ratio 0) stays visible
+    if maxima is not None:
+        _maxima_marks(result, ax, *maxima)
     if before_key is not None:
         before_key(ax)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     _key(fig, ax, result.scenario.n)
     return fig
+
+
+def _command_maxima(
+    actual: np.ndarray, command: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(actual, command)`` maxima per agent when they differ (imperfect robots), else None:
+    an ideal robot's velocity is its command, and its figures stay the paper's."""
+    if command is None or np.array_equal(actual, command, equal_nan=True):
+        return None
+    return actual, command
+
+
+def _maxima_marks(
+    result: SimulationResult, ax: Axes, actual: np.ndarray, command: np.ndarray
+) -> None:
+    """Each follower's maximum over the run at the right edge of ``ax``: of its actual
+    velocity (a ring) and of its command (a cross), in its colour; above
+    :data:`~swarmnav.viz.marks.BAND_ABOVE` followers the largest of each, in black."""
+    n = result.scenario.n
+    actual, command = actual[1:], command[1:]
+    colors = follower_colors(n)
+    if n > BAND_ABOVE:
+        actual, command = np.nanmax(actual, keepdims=True), np.nanmax(command, keepdims=True)
+        colors = ["k"]
+    end = np.full(len(actual), result.times[-1])
+    where = {"s": 40, "clip_on": False, "zorder": 5}
+    ax.scatter(end, actual, marker="o", facecolors="none", edgecolors=colors, **where)
+    ax.scatter(end, command, marker="x", c=colors, **where)
+    ax.scatter([], [], marker="o", facecolors="none", edgecolors="gray", label="max, actual")
+    ax.scatter([], [], marker="x", c="gray", label="max, commanded")
 
 
 def _bound_above(ax: Axes, peak: float) -> None:
@@ -246,6 +282,7 @@ def plot_speed_ratio(result: SimulationResult, ax: Axes | None = None) -> Figure
         r"$|u_i|/U_\mathrm{leader}$  (dimensionless)",
         rf"Speed indicator ($U_\mathrm{{leader}}$ = {result.scenario.leader_speed_bound:.4g} m/s)",
         ax,
+        maxima=_command_maxima(result.max_speed_ratio, result.max_command_speed_ratio),
     )
 
 
@@ -263,6 +300,7 @@ def plot_accel_ratio(result: SimulationResult, ax: Axes | None = None) -> Figure
         r"Acceleration indicator $|\dot{u}_i|/A_i$",
         ax,
         fit=True,
+        maxima=_command_maxima(result.max_accel_ratio, result.max_command_accel_ratio),
         drawstyle="steps-pre",
     )
 

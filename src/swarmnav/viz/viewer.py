@@ -235,6 +235,8 @@ def _metrics(result: SimulationResult, frames: np.ndarray) -> dict[str, list] | 
 def _note(result: SimulationResult, agents: int, frames: int) -> str:
     sc = result.scenario
     held = "every guarantee held" if result.held else "a guarantee broke (see report.json)"
+    if not sc.imperfections.ideal:
+        held += " (imperfect robots: measured, not proven)"
     text = (
         f"{sc.description or sc.source} · dt = {sc.dt:g} s · U_leader = "
         f"{sc.leader_speed_bound:.4g} m/s · {held}"
