@@ -43,7 +43,7 @@ def _run(args: list[str]) -> object:
     import typer
 
     from ..util.errors import SwarmnavError
-    from . import analysis, run, studies  # noqa: F401  (each registers its commands on ``app``)
+    from . import analysis, envelope, run, studies  # noqa: F401  (each registers its commands on ``app``)
     from .app import BadInput, app, fail
 
     usage_error = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")

@@ -7,10 +7,10 @@ Its id hashes its axis values and repeat, so a resumed sweep knows which runs ar
 
 A run's scenario is the base scenario's dict, with in order: the generated swarm (if any),
 every override of [set], the axes and [random], the generated placement and leader path, and
-finally the leader speed from ``leader.speed_factor``; then it is validated like a scenario
-file. Unless the sweep sets ``simulation.seed``, the run's seed replaces it; with a generated
-swarm the leader goes at the swarm's bound unless the sweep sets ``leader.speed`` or
-``leader.speed_factor``.
+finally the leader speed from ``leader.speed_factor`` (which replaces a ``leader.margin``);
+then it is validated like a scenario file. Unless the sweep sets ``simulation.seed``, the
+run's seed replaces it; with a generated swarm the leader goes at the swarm's bound unless
+the sweep sets ``leader.speed`` or ``leader.speed_factor``.
 """
 
 from __future__ import annotations
@@ -199,6 +199,7 @@ class Sweep:
         gains = data.get("method", {}).get("gains", "paper")
         bound = float(gain_columns(follower_columns(data, self.base_source), gains)["V"].min())
         data["leader"]["speed"] = float(factor) * bound
+        data["leader"].pop("margin", None)  # the speed it would set is replaced
         if factor > 1.0:
             data["leader"]["allow_unsafe"] = True
 
