@@ -112,6 +112,9 @@ ScenarioArgument = Annotated[
 ]
 
 FLAG = {"metavar": ""}
+
+Quiet = Annotated[bool, typer.Option("--quiet", "-q", **FLAG, help="Print nothing.")]
+"""``--quiet``: print nothing."""
 """Keyword arguments of every on/off option: no type column (``<bool>``) in the help."""
 
 

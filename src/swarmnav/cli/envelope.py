@@ -12,18 +12,16 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from ..util.errors import Terminated
 from .app import (
-    EXIT_INTERRUPTED,
     EXIT_OK,
-    EXIT_TERMINATED,
     FLAG,
     BadInput,
     ProgressBar,
+    Quiet,
     ScenarioArgument,
     app,
 )
-from .studies import MAX_WORKERS_PER_CORE
+from .studies import ResultsFolder, Scheduler, Workers, check_workers, resumable
 
 DEFAULT_RUNS = 10
 """``--runs``: :data:`swarmnav.studies.envelope.DEFAULT_RUNS` (not imported at start-up)."""
@@ -32,12 +30,7 @@ DEFAULT_RUNS = 10
 @app.command()
 def envelope(
     scenario: ScenarioArgument,
-    out: Annotated[
-        Path,
-        typer.Option(
-            "--out", "-o", metavar="DIR", help="Results folder (created; reused to resume)."
-        ),
-    ],
+    out: ResultsFolder,
     runs: Annotated[
         int,
         typer.Option("--runs", "-n", min=1, metavar="N", help="Seeded runs per value."),
@@ -63,25 +56,9 @@ def envelope(
             help="Run only these axes (and 'grid'), comma-separated (default: all).",
         ),
     ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            "--workers",
-            "-w",
-            metavar="N",
-            min=1,
-            help="Local processes (default: every core); ignored with --scheduler.",
-        ),
-    ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            "--scheduler",
-            metavar="ADDRESS",
-            help="Dask scheduler address (tcp://HOST:8786): run on that cluster.",
-        ),
-    ] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", **FLAG, help="Print nothing.")] = False,
+    workers: Workers = None,
+    scheduler: Scheduler = None,
+    quiet: Quiet = False,
     force: Annotated[
         bool,
         typer.Option(
@@ -103,29 +80,13 @@ def envelope(
     when interrupted (finished runs are kept).
     """
     from ..studies.envelope import plan_envelope, run_envelope
-    from ..studies.worker import cores
 
-    if workers is not None and workers > MAX_WORKERS_PER_CORE * cores():
-        raise BadInput(
-            f"--workers: at most {MAX_WORKERS_PER_CORE} per core, {MAX_WORKERS_PER_CORE * cores()}"
-            f" here (got {workers})"
-        )
+    check_workers(workers)
     chosen = None if only is None else [n.strip() for n in only.split(",") if n.strip()]
     plan = plan_envelope(scenario, runs, duration, _axis_values(axis or []), chosen)
     show = _Display(enabled=not quiet)
-    try:
+    with resumable("envelope", show, quiet):
         result = run_envelope(plan, out, workers, scheduler, force, progress=show.update)
-    except KeyboardInterrupt as error:  # SIGINT, or SIGTERM (Terminated) from the entry point
-        show.stop()
-        if not quiet:
-            print(
-                f"swarmnav: envelope interrupted: {show.line()}; run it again to finish",
-                file=sys.stderr,
-            )
-        status = EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
-        raise typer.Exit(status) from None
-    finally:
-        show.stop()
     if not quiet:
         _print_envelope(result, plan, out, show.line())
     raise typer.Exit(EXIT_OK)

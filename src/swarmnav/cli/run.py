@@ -26,7 +26,17 @@ from ..scenario.random_swarm import MAX_RANDOM_FOLLOWERS
 from ..scenario.scenario import Scenario, builtin_names, builtin_text, load_scenario, summarize
 from ..scenario.schema import MAX_SEED
 from ..util.errors import ParameterError
-from .app import EXIT_BROKEN, EXIT_OK, FLAG, BadInput, ProgressBar, ScenarioArgument, app, fail
+from .app import (
+    EXIT_BROKEN,
+    EXIT_OK,
+    FLAG,
+    BadInput,
+    ProgressBar,
+    Quiet,
+    ScenarioArgument,
+    app,
+    fail,
+)
 
 
 @app.command()
@@ -35,7 +45,7 @@ def run(
     out: Annotated[
         Path, typer.Option("--out", "-o", metavar="DIR", help="Output folder (created).")
     ],
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", **FLAG, help="Print nothing.")] = False,
+    quiet: Quiet = False,
     stream: Annotated[
         bool | None,
         typer.Option(

@@ -7,6 +7,8 @@ summarize`` prints and plots it, ``swarmnav sweep-point`` writes one run's scena
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -24,8 +26,33 @@ from .app import (
     FLAG,
     BadInput,
     ProgressBar,
+    Quiet,
     app,
 )
+
+ResultsFolder = Annotated[
+    Path,
+    typer.Option("--out", "-o", metavar="DIR", help="Results folder (created; reused to resume)."),
+]
+Workers = Annotated[
+    int | None,
+    typer.Option(
+        "--workers",
+        "-w",
+        metavar="N",
+        min=1,
+        help="Local processes (default: every core); ignored with --scheduler.",
+    ),
+]
+Scheduler = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="Dask scheduler address (tcp://HOST:8786): run on that cluster.",
+    ),
+]
+"""The options of every resumable command that runs many runs."""
 
 SweepArgument = Annotated[
     Path, typer.Argument(metavar="SWEEP_FILE", help="Sweep TOML file.", show_default=False)
@@ -35,30 +62,9 @@ SweepArgument = Annotated[
 @app.command()
 def sweep(
     sweep_file: SweepArgument,
-    out: Annotated[
-        Path,
-        typer.Option(
-            "--out", "-o", metavar="DIR", help="Results folder (created; reused to resume)."
-        ),
-    ],
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            "--workers",
-            "-w",
-            metavar="N",
-            min=1,
-            help="Local processes (default: every core); ignored with --scheduler.",
-        ),
-    ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            "--scheduler",
-            metavar="ADDRESS",
-            help="Dask scheduler address (tcp://HOST:8786): run on that cluster.",
-        ),
-    ] = None,
+    out: ResultsFolder,
+    workers: Workers = None,
+    scheduler: Scheduler = None,
     batch: Annotated[
         int | None,
         typer.Option(
@@ -68,7 +74,7 @@ def sweep(
     retry_failed: Annotated[
         bool, typer.Option("--retry-failed", **FLAG, help="Run the failed runs again.")
     ] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", **FLAG, help="Print nothing.")] = False,
+    quiet: Quiet = False,
     max_runs: Annotated[
         int | None,
         typer.Option(
@@ -89,30 +95,14 @@ def sweep(
     """
     from ..studies.runner import MAX_RUNS, run_sweep
     from ..studies.sweep import load_sweep_file
-    from ..studies.worker import cores
 
-    if workers is not None and workers > MAX_WORKERS_PER_CORE * cores():
-        raise BadInput(
-            f"--workers: at most {MAX_WORKERS_PER_CORE} per core, {MAX_WORKERS_PER_CORE * cores()}"
-            f" here (got {workers})"
-        )
+    check_workers(workers)
     spec = load_sweep_file(sweep_file)
     show = _Display(enabled=not quiet)
-    try:
+    with resumable("sweep", show, quiet):
         state = run_sweep(
             spec, out, workers, scheduler, batch, retry_failed, show.update, max_runs or MAX_RUNS
         )
-    except KeyboardInterrupt as error:  # SIGINT, or SIGTERM (Terminated) from the entry point
-        show.stop()
-        if not quiet:
-            print(
-                f"swarmnav: sweep interrupted: {show.line()}; run it again to finish",
-                file=sys.stderr,
-            )
-        status = EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
-        raise typer.Exit(status) from None
-    finally:
-        show.stop()
     if not quiet:
         _print_failures(out)
         print(f"{spec.spec.name}: {show.line()}; results in {out} (swarmnav summarize {out})")
@@ -121,6 +111,37 @@ def sweep(
 
 MAX_WORKERS_PER_CORE = 4
 """``--workers`` may ask for up to this many processes per core."""
+
+
+def check_workers(workers: int | None) -> None:
+    """``--workers`` at most :data:`MAX_WORKERS_PER_CORE` per core, else :class:`BadInput`."""
+    from ..studies.worker import cores
+
+    if workers is not None and workers > MAX_WORKERS_PER_CORE * cores():
+        raise BadInput(
+            f"--workers: at most {MAX_WORKERS_PER_CORE} per core, {MAX_WORKERS_PER_CORE * cores()}"
+            f" here (got {workers})"
+        )
+
+
+@contextmanager
+def resumable(what: str, show: Any, quiet: bool) -> Iterator[None]:
+    """Run the body of a resumable command (``what``: its name) with the progress display
+    ``show`` (``line()``, ``stop()``): when interrupted, say how far it got and exit 130
+    (SIGINT) or 143 (SIGTERM); finished runs are kept."""
+    try:
+        yield
+    except KeyboardInterrupt as error:  # SIGINT, or SIGTERM (Terminated) from the entry point
+        show.stop()
+        if not quiet:
+            print(
+                f"swarmnav: {what} interrupted: {show.line()}; run it again to finish",
+                file=sys.stderr,
+            )
+        status = EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
+        raise typer.Exit(status) from None
+    finally:
+        show.stop()
 
 
 FAILURES_SHOWN = 20
