@@ -37,9 +37,9 @@ from ..method.connectivity import (
     tree_children,
 )
 from ..method.guarantees import ACCEL, DISTANCE, LIMIT, SPEED, VIOLATION_TOLERANCE
-from ..method.law_compiled import law
+from ..method.law_compiled import law_row
 from ..method.leader import leader_velocity
-from ..method.parameters import A_IN, A_OUT, BAND_GAIN, INNER, K_PHI, MIN, OUTER, RHO, SIGMA, A, K
+from ..method.parameters import INNER, MIN, OUTER, RHO, A
 from ..method.selection_compiled import NO_TARGET, TIE_TOLERANCE, crossing_fraction, tie_key
 from ..util import grid
 
@@ -254,20 +254,10 @@ def _follower_step(
                 new_pos[i, c] = pos[i, c]
             loose += 1
             continue
-        vx, vy, vz, u_prime_i, r, _ = law(
-            table[i, OUTER],
-            table[i, INNER],
-            table[i, A_OUT],
-            table[i, A_IN],
-            table[i, BAND_GAIN],
-            table[i, K],
-            table[i, K_PHI],
-            table[i, SIGMA],
-            pos[j, 0] - pos[i, 0],
-            pos[j, 1] - pos[i, 1],
-            pos[j, 2] - pos[i, 2],
+        vx, vy, vz, u_prime_i, r, _ = law_row(
+            table, i, pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2],
             u_prime[i],
-        )
+        )  # fmt: skip
         u_prime[i] = u_prime_i
         ax = vx - vel[i, 0]
         ay = vy - vel[i, 1]
@@ -315,17 +305,19 @@ def _record(
     pos,
     u,
     target,
+    exists,
     window_accel2,
 ):
-    """Frame ``written``: time, positions, velocities, and ``r`` and ``theta`` computed as
-    the law computes them."""
+    """Frame ``written``: time, positions, velocities, and ``r`` and ``theta`` to the target
+    computed as the law computes them (NaN without a target, or where it or the follower no
+    longer ``exists``), and the largest acceleration ratio since the last frame."""
     rec_time[written] = t
     for i in prange(pos.shape[0]):
         for c in range(3):
             rec_pos[written, i, c] = pos[i, c]
             rec_vel[written, i, c] = u[i, c]
         j = target[i] if i > 0 else NO_TARGET
-        if j != NO_TARGET:
+        if j != NO_TARGET and exists[i] and exists[j]:
             dx = pos[j, 0] - pos[i, 0]
             dy = pos[j, 1] - pos[i, 1]
             dz = pos[j, 2] - pos[i, 2]
@@ -438,7 +430,7 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
                 disconnected_at = t
         is_frame = s % record_every == 0 or s == total_steps
         if is_frame:
-            record_args = (written, t, pos, vel, target, window_accel2)
+            record_args = (written, t, pos, vel, target, everyone, window_accel2)
             record(*frames, *record_args)
             written += 1
         if s < total_steps:

@@ -41,13 +41,13 @@ from ..method.imperfections import (
     FAULT_VANISH,
     LOST_HOLD,
 )
-from ..method.law_compiled import law
+from ..method.law_compiled import law_row
 from ..method.leader import leader_velocity
-from ..method.parameters import A_IN, A_OUT, BAND_GAIN, INNER, K_PHI, MIN, OUTER, RHO, SIGMA, A, K
+from ..method.parameters import INNER, MIN, OUTER, RHO, A
 from ..method.selection_compiled import NO_TARGET, TIE_TOLERANCE, crossing_fraction, tie_key
 from ..method.sensing_noise import missed, noisy
 from ..util import grid
-from .loop import compiled_variant
+from .loop import compiled_variant, record_parallel, record_serial
 
 LIMIT2 = LIMIT * LIMIT
 NOISE_REACH = 14.0
@@ -222,24 +222,6 @@ def _movers(target, exists, halted):
     return members
 
 
-@njit(cache=True, inline="always")
-def _law_of(table, i, dx, dy, dz, u_prime):
-    return law(
-        table[i, OUTER],
-        table[i, INNER],
-        table[i, A_OUT],
-        table[i, A_IN],
-        table[i, BAND_GAIN],
-        table[i, K],
-        table[i, K_PHI],
-        table[i, SIGMA],
-        dx,
-        dy,
-        dz,
-        u_prime,
-    )
-
-
 def _tick(
     table,
     sensing,
@@ -298,7 +280,7 @@ def _tick(
                     dy = last_d[i, 1] - (py - last_own[i, 1])
                     dz = last_d[i, 2] - (pz - last_own[i, 2])
             if seen:
-                vx, vy, vz, new_u_prime, _, _ = _law_of(table, i, dx, dy, dz, u_prime[i])
+                vx, vy, vz, new_u_prime, _, _ = law_row(table, i, dx, dy, dz, u_prime[i])
                 u_prime[i] = new_u_prime
         ax, ay, az = vx - cmd[i, 0], vy - cmd[i, 1], vz - cmd[i, 2]
         cmd[i, 0], cmd[i, 1], cmd[i, 2] = vx, vy, vz
@@ -433,44 +415,6 @@ def _move(
                 first_time[ACCEL, i] = t
                 first_value[ACCEL, i] = math.sqrt(accel2)
     return loose
-
-
-def _record(
-    rec_time,
-    rec_pos,
-    rec_vel,
-    rec_r,
-    rec_theta,
-    rec_accel,
-    written,
-    t,
-    pos,
-    vel,
-    target,
-    exists,
-    window_accel2,
-):
-    """Frame ``written``: time, positions, actual velocities, true ``r`` and ``theta`` to the
-    target (NaN without an existing target), the largest acceleration since the last frame."""
-    rec_time[written] = t
-    for i in prange(pos.shape[0]):
-        for c in range(3):
-            rec_pos[written, i, c] = pos[i, c]
-            rec_vel[written, i, c] = vel[i, c]
-        j = target[i] if i > 0 else NO_TARGET
-        if j != NO_TARGET and exists[i] and exists[j]:
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
-            dz = pos[j, 2] - pos[i, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            rec_r[written, i] = r
-            cos_theta = dz / r if r > 0.0 else 0.0
-            rec_theta[written, i] = math.acos(min(1.0, max(-1.0, cos_theta)))
-        else:
-            rec_r[written, i] = np.nan
-            rec_theta[written, i] = np.nan
-        rec_accel[written, i] = math.sqrt(window_accel2[i])
-        window_accel2[i] = 0.0
 
 
 @njit(cache=True)
@@ -611,8 +555,6 @@ tick_serial = compiled_variant(_tick, parallel=False, inline="always")
 tick_parallel = compiled_variant(_tick, parallel=True)
 move_serial = compiled_variant(_move, parallel=False, inline="always")
 move_parallel = compiled_variant(_move, parallel=True)
-record_serial = compiled_variant(_record, parallel=False)
-record_parallel = compiled_variant(_record, parallel=True)
 
 tick = tick_serial
 move = move_serial

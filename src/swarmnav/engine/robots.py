@@ -40,29 +40,8 @@ class RobotState(EngineState):
         return state
 
 
-ROBOT_ARRAYS = (
-    "acc",
-    "cmd",
-    "hist",
-    "halted",
-    "exists",
-    "last_d",
-    "last_own",
-    "lost_since",
-    "lost_time",
-    "max_cmd_speed2",
-    "max_cmd_accel2",
-    "fastest",
-    "noise",
-    "delay",
-    "time_constant",
-    "fault_step",
-    "fault_mode",
-)
-
-
 def robot_arrays(scenario: Scenario, pos: np.ndarray) -> dict[str, np.ndarray]:
-    """The arrays :data:`ROBOT_ARRAYS` of a run of ``scenario`` starting at ``pos``."""
+    """The arrays of :attr:`RobotState.robot` for a run of ``scenario`` from ``pos``."""
     imp = scenario.imperfections
     n_agents = len(pos)
     n = n_agents - 1

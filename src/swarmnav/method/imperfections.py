@@ -90,12 +90,11 @@ class Imperfections:
     @property
     def sensing_ideal(self) -> bool:
         """Whether every robot senses exactly, at once and at every step."""
-        return (
-            np.all(self.follower_values("sensing_noise", self.noise, 1) == 0.0)
-            and np.all(self.follower_values("sensing_delay", self.delay, 1) == 0.0)
-            and self.dropout == 0.0
-            and self.rate is None
+        exact = all(
+            np.all(np.nan_to_num(np.asarray(self.per_follower.get(key, ())), nan=0.0) == 0.0)
+            for key in ("sensing_noise", "sensing_delay")
         )
+        return exact and self.noise == self.delay == self.dropout == 0.0 and self.rate is None
 
     @property
     def ideal(self) -> bool:
@@ -161,10 +160,6 @@ class Imperfections:
                 for key, values in tables.get("per_follower", {}).items()
             },
         )
-
-
-IDEAL = Imperfections()
-"""The paper's robots."""
 
 
 def steps_of(seconds: np.ndarray | float, dt: float) -> np.ndarray:

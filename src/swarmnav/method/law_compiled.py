@@ -9,6 +9,8 @@ import math
 
 from numba import njit
 
+from .parameters import A_IN, A_OUT, BAND_GAIN, INNER, K_PHI, OUTER, SIGMA, K
+
 SAME_PLACE = 1e-150
 """m: at or below this distance the direction to the target is not defined (its squares
 underflow), and the radial term is zero, as at r = 0."""
@@ -46,3 +48,23 @@ def law(outer, inner, a, a_inner, band_gain, k, k_phi, sigma, dx, dy, dz, u_prim
     vy = u_r * ey + c_theta * (ez * ey) + c_phi * ex
     vz = u_r * ez + c_theta * (ez * ez - 1.0)
     return vx, vy, vz, u_prime, r, ez
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def law_row(table, i, dx, dy, dz, u_prime):
+    """:func:`law` for follower ``i``, its parameters from row ``i`` of the parameter table
+    (:func:`swarmnav.method.parameters.parameter_table`)."""
+    return law(
+        table[i, OUTER],
+        table[i, INNER],
+        table[i, A_OUT],
+        table[i, A_IN],
+        table[i, BAND_GAIN],
+        table[i, K],
+        table[i, K_PHI],
+        table[i, SIGMA],
+        dx,
+        dy,
+        dz,
+        u_prime,
+    )
