@@ -16,12 +16,18 @@ from .app import (
     EXIT_OK,
     FLAG,
     BadInput,
-    ProgressBar,
     Quiet,
     ScenarioArgument,
     app,
 )
-from .studies import ResultsFolder, Scheduler, Workers, check_workers, resumable
+from .studies import (
+    ResultsFolder,
+    RunsDisplay,
+    Scheduler,
+    Workers,
+    check_workers,
+    resumable,
+)
 
 DEFAULT_RUNS = 10
 """``--runs``: :data:`swarmnav.studies.envelope.DEFAULT_RUNS` (not imported at start-up)."""
@@ -109,13 +115,11 @@ def _axis_values(options: list[str]) -> dict[str, list[float]]:
     return values
 
 
-class _Display:
+class _Display(RunsDisplay):
     """Progress: a bar on a terminal, a line per finished axis elsewhere."""
 
     def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.state: Any = None
-        self.bar = ProgressBar("envelope", "runs", enabled=enabled and sys.stderr.isatty(), delay=0)
+        super().__init__("envelope", enabled)
         self.reported = 0
 
     def update(self, state: Any) -> None:
@@ -134,16 +138,6 @@ class _Display:
                     flush=True,
                 )
         self.reported = len(state.finished)
-
-    def line(self) -> str:
-        s = self.state
-        if s is None:
-            return "nothing run"
-        text = f"{s.skipped + s.done}/{s.total} runs recorded ({s.done} now, {s.failed} failed"
-        return text + f", {s.skipped} already there), {s.wall_seconds:.1f} s"
-
-    def stop(self) -> None:
-        self.bar.stop()
 
 
 def _print_envelope(result: dict[str, Any], plan: Any, out: Path, line: str) -> None:

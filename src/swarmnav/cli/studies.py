@@ -163,13 +163,32 @@ def _print_failures(out: Path) -> None:
         print(f"  ... and {len(failed) - FAILURES_SHOWN} more (swarmnav.load_sweep({str(out)!r}))")
 
 
-class _Display:
+class RunsDisplay:
+    """Progress of a command that runs many runs: the bar on a terminal, ``line()`` for a
+    summary of how far it got. Subclasses say what ``update(state)`` prints elsewhere;
+    ``state`` has ``done``, ``total``, ``skipped``, ``failed`` and ``wall_seconds``."""
+
+    def __init__(self, name: str, enabled: bool) -> None:
+        self.enabled = enabled
+        self.state: Any = None
+        self.bar = ProgressBar(name, "runs", enabled=enabled and sys.stderr.isatty(), delay=0)
+
+    def line(self) -> str:
+        s = self.state
+        if s is None:
+            return "nothing run"
+        text = f"{s.skipped + s.done}/{s.total} runs recorded ({s.done} now, {s.failed} failed"
+        return text + f", {s.skipped} already there), {s.wall_seconds:.1f} s"
+
+    def stop(self) -> None:
+        self.bar.stop()
+
+
+class _Display(RunsDisplay):
     """Progress of a sweep: the bar on a terminal, a line per tenth elsewhere."""
 
     def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.state: Any = None
-        self.bar = ProgressBar("sweep", "runs", enabled=enabled and sys.stderr.isatty(), delay=0)
+        super().__init__("sweep", enabled)
         self.tenth = 0
 
     def update(self, state: Any) -> None:
@@ -184,16 +203,6 @@ class _Display:
         ):
             self.tenth = state.done * 10 // todo
             print(f"swarmnav: sweep {self.line()}", file=sys.stderr, flush=True)
-
-    def line(self) -> str:
-        s = self.state
-        if s is None:
-            return "nothing run"
-        text = f"{s.skipped + s.done}/{s.total} runs recorded ({s.done} now, {s.failed} failed"
-        return text + f", {s.skipped} already there), {s.wall_seconds:.1f} s"
-
-    def stop(self) -> None:
-        self.bar.stop()
 
 
 @app.command()

@@ -18,7 +18,7 @@ from ..results.result import SimulationResult, Violation
 from ..scenario.scenario import Scenario
 from . import loop
 from .robots import RobotState, advance_robots
-from .state import EngineState
+from .state import EngineState, loop_settings
 from .storage import frames_between
 
 ProgressCallback = Callable[[int, int], None]
@@ -135,15 +135,7 @@ def _advance(
     end: int,
     threaded: bool,
 ) -> None:
-    settings = (
-        float(scenario.leader_speed_bound),
-        float(scenario.dt),
-        int(scenario.seed),
-        int(begin),
-        int(end),
-        int(scenario.steps),
-        int(scenario.record_every),
-    )
+    settings = loop_settings(scenario, begin, end)
     advance = loop.advance_parallel if threaded else loop.advance_serial
     written, disconnected_at = advance(
         table,

@@ -15,7 +15,7 @@ from ..method.imperfections import (
 )
 from ..scenario.scenario import Scenario
 from . import robot_loop
-from .state import EngineState
+from .state import EngineState, loop_settings
 
 
 @dataclass
@@ -99,13 +99,7 @@ def advance_robots(
     """Run steps ``begin <= s < end`` of imperfect robots; returns the frames written."""
     imp = scenario.imperfections
     settings = (
-        float(scenario.leader_speed_bound),
-        float(scenario.dt),
-        int(scenario.seed),
-        int(begin),
-        int(end),
-        int(scenario.steps),
-        int(scenario.record_every),
+        *loop_settings(scenario, begin, end),
         int(imp.tick_steps(scenario.dt)),
         float(imp.dropout),
         int(LOST_TARGET_MODES[imp.on_lost_target]),

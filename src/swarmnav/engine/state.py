@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..method.guarantees import PER_FOLLOWER
 from ..method.selection_compiled import NO_TARGET
+
+if TYPE_CHECKING:  # annotations only
+    from ..scenario.scenario import Scenario
 
 
 @dataclass
@@ -70,3 +74,17 @@ class EngineState:
             self.max_accel2,
             self.window_accel2,
         )
+
+
+def loop_settings(scenario: Scenario, begin: int, end: int) -> tuple[float | int, ...]:
+    """What both time loops take of ``scenario`` to run steps ``begin <= s < end``:
+    ``(bound, dt, seed, begin, end, total_steps, record_every)``."""
+    return (
+        float(scenario.leader_speed_bound),
+        float(scenario.dt),
+        int(scenario.seed),
+        int(begin),
+        int(end),
+        int(scenario.steps),
+        int(scenario.record_every),
+    )
