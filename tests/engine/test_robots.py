@@ -6,7 +6,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pytest
-from helpers import changed
+from helpers import DELETE, changed
 
 from swarmnav.engine.driver import simulate
 from swarmnav.method.controller import FollowerController
@@ -238,3 +238,31 @@ def test_the_acceleration_limit_cuts_the_velocity_loop():
     assert np.hypot(a[0], a[1]) == pytest.approx(2.0)
     assert a[0] / a[1] == pytest.approx(0.75)
     assert a[2] == 0.0
+
+
+@pytest.mark.parametrize(
+    "tables",
+    [
+        {"sensing": {"delay": 0.05}, "control": {"rate": 20.0}},
+        {"sensing": {"noise": 0.03, "dropout": 0.02}, "control": {"rate": 50.0}},
+    ],
+    ids=["delayed", "noisy"],
+)
+def test_travel_budgets_skip_no_crossing(monkeypatch, tables):
+    """Movers tested only once they have travelled their budget select exactly what movers
+    tested at every tick select."""
+    from swarmnav.engine import robot_loop
+
+    data, _ = scenario_dict("paper")
+    data = changed(data, ("simulation", "duration"), 40.0)
+    data = changed(data, ("simulation", "dt"), 0.01)
+    data = changed(data, ("followers",), {"random": {"n": 300, "seed": 4}})
+    data = changed(data, ("leader", "speed"), DELETE)
+    for name, table in tables.items():
+        data = changed(data, (name,), table)
+    scenario = scenario_from_dict(data, "paper")
+    budgeted = simulate(scenario, parallel=False)
+    monkeypatch.setattr(robot_loop, "advance_serial", robot_loop.advance_exhaustive)
+    exhaustive = simulate(scenario, parallel=False)
+    assert (budgeted.targets[1:] >= 0).sum() > 30  # a selection wave happened
+    assert_same(budgeted, exhaustive)

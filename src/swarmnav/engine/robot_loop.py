@@ -47,9 +47,12 @@ from ..method.parameters import INNER, MIN, OUTER, RHO, A
 from ..method.selection_compiled import NO_TARGET, TIE_TOLERANCE, crossing_fraction, tie_key
 from ..method.sensing_noise import missed, noisy
 from ..util import grid
-from .loop import compiled_variant, record_parallel, record_serial
+from .loop import GAP_SAFETY, compiled_variant, record_parallel, record_serial
 
 LIMIT2 = LIMIT * LIMIT
+TRAVEL_BUDGETS = True
+"""Whether a mover is tested only once it has travelled its budget (every tick otherwise:
+the variant :data:`advance_exhaustive` that tests hold the budgets to)."""
 NOISE_REACH = 14.0
 """Noise deviations beyond the sensing radius within which an agent may still be sensed
 (8 per component, times sqrt(3))."""
@@ -82,6 +85,19 @@ def _detects(table, sensing, hist, s, i, j, tick, exists):
 
 
 @njit(cache=True, inline="always")
+def _may_cross(table, i, d0x, d0y, d0z, d1x, d1y, d1z, reach):
+    """Whether displacements sensed within ``reach`` (m) of the true ones ``d0`` and ``d1``
+    can cross sphere ``rho'`` or ``rho''`` of follower ``i``: the true segment's distance
+    from ``i`` lies between ``min(|d0|, |d1|) - |d1 - d0|`` and ``max(|d0|, |d1|)``."""
+    r0 = math.sqrt(d0x * d0x + d0y * d0y + d0z * d0z)
+    r1 = math.sqrt(d1x * d1x + d1y * d1y + d1z * d1z)
+    step = math.sqrt((d1x - d0x) ** 2 + (d1y - d0y) ** 2 + (d1z - d0z) ** 2)
+    low, high = min(r0, r1) - step - reach, max(r0, r1) + reach
+    outer, inner = table[i, OUTER], table[i, INNER]
+    return (low <= outer <= high or low <= inner <= high) and low <= table[i, RHO]
+
+
+@njit(cache=True, inline="always")
 def _crossing(table, sensing, hist, s, tick_steps, i, j, tick):
     """When (fraction of the tick interval) follower ``i`` sensed agent ``j`` cross its sphere
     ``rho'`` or ``rho''`` between ticks ``tick - 1`` and ``tick``; inf if it did not, or if
@@ -91,10 +107,12 @@ def _crossing(table, sensing, hist, s, tick_steps, i, j, tick):
     if missed(seed, tick, i, j, dropout) or missed(seed, tick - 1, i, j, dropout):
         return math.inf
     d1x, d1y, d1z = _sensed(hist, s, delay, i, j)
+    d0x, d0y, d0z = _sensed(hist, s - tick_steps, delay, i, j)
+    if not _may_cross(table, i, d0x, d0y, d0z, d1x, d1y, d1z, NOISE_REACH * noise):
+        return math.inf
     d1x, d1y, d1z = noisy(seed, tick, i, j, d1x, d1y, d1z, noise)
     if d1x * d1x + d1y * d1y + d1z * d1z > rho * rho:
         return math.inf
-    d0x, d0y, d0z = _sensed(hist, s - tick_steps, delay, i, j)
     d0x, d0y, d0z = noisy(seed, tick - 1, i, j, d0x, d0y, d0z, noise)
     if d0x * d0x + d0y * d0y + d0z * d0z > rho * rho:
         return math.inf
@@ -118,9 +136,33 @@ def _consider(table, sensing, hist, s, tick_steps, tick, i, j, chosen):
         best[i], best_tau[i], best_key[i] = j, min(tau, best_tau[i]), key
 
 
+@njit(cache=True, inline="always")
+def _sphere_gap(table, sensing, hist, s, i, j):
+    """How far (m) the displacement of agent ``j`` that follower ``i`` senses at step ``s``
+    (delayed, before noise) lies from ``i``'s spheres ``rho'`` and ``rho''``, less the reach
+    of its noise: ``j`` must travel at least this far before ``i`` can sense it cross one."""
+    dx, dy, dz = _sensed(hist, s, sensing[1][i], i, j)
+    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+    gap = min(abs(r - table[i, OUTER]), abs(r - table[i, INNER]))
+    return gap - NOISE_REACH * sensing[0][i]
+
+
 @njit(cache=True)
 def select_all(
-    table, sensing, hist, s, tick_steps, tick, pos, target, exists, halted, inv_cell, near, best
+    table,
+    sensing,
+    hist,
+    s,
+    tick_steps,
+    tick,
+    pos,
+    target,
+    exists,
+    halted,
+    inv_cell,
+    near,
+    best,
+    budget,
 ):
     """What every resting follower selects at tick ``tick`` (step ``s``): ``best`` is
     ``(agent, crossing fraction of the tick interval, key)`` arrays, ``NO_TARGET`` where
@@ -130,9 +172,18 @@ def select_all(
     inv_cell``, see :func:`sensing_cell`) of the follower, tested from the movers' side as
     in :mod:`.loop`, and the agents at rest whose distance lies within reach of the noise of
     one of its spheres (``near``: rows of :func:`near_spheres`); no other agent's sensed
-    displacement can cross a sphere."""
+    displacement can cross a sphere. As in :mod:`.loop`, a mover is tested again only once
+    it has travelled (in the delayed positions any follower senses) the distance to the
+    nearest sphere it could be sensed crossing: ``budget`` is ``(path, mark, gap, least
+    delay, most delay, floor)``, with ``path`` the ring of each agent's path length (m) up to
+    each step, ``mark`` its path length at the oldest delayed step its last test saw, ``gap``
+    the distance then left (m), and ``floor`` the least distance (m) to a sphere of a follower
+    beyond the grid's 27 cells."""
     chosen, chosen_tau, _ = best
     near_starts, near_items = near
+    path, mark, gap, least_delay, most_delay, floor = budget
+    budgets = TRAVEL_BUDGETS
+    ring = path.shape[0]
     resting = np.empty(pos.shape[0], dtype=np.int64)
     count = 0
     for i in range(1, pos.shape[0]):
@@ -144,16 +195,40 @@ def select_all(
     movers = _movers(target, exists, halted)
     for m in range(len(movers)):
         j = movers[m]
+        if budgets and path[max(0, s - least_delay) % ring, j] - mark[j] < gap[j]:
+            continue
+        left = floor
         cx, cy, cz = grid.cell_of(pos[j, 0], pos[j, 1], pos[j, 2], inv_cell)
         for q in range(27):
             b = grid.neighbour_bucket(cx, cy, cz, q, mask)
             for k in range(starts[b], starts[b + 1]):
-                _consider(table, sensing, hist, s, tick_steps, tick, items[k], j, best)
+                i = items[k]
+                left = min(left, _sphere_gap(table, sensing, hist, s, i, j))
+                _consider(table, sensing, hist, s, tick_steps, tick, i, j, best)
+        gap[j] = left - GAP_SAFETY
+        mark[j] = path[max(0, s - most_delay) % ring, j]
     for c in range(count):
         i = resting[c]
         for k in range(near_starts[i], near_starts[i + 1]):
             if exists[near_items[k]]:
                 _consider(table, sensing, hist, s, tick_steps, tick, i, near_items[k], best)
+
+
+@njit(cache=True)
+def _add_paths(hist, path, s):
+    """Each agent's path length (m) up to step ``s``, into the ring ``path`` (the positions of
+    steps ``s - 1`` and ``s`` are in the ring ``hist``)."""
+    ring, h_len = path.shape[0], hist.shape[0]
+    now, before = s % h_len, (s - 1) % h_len
+    for j in range(hist.shape[1]):
+        step = 0.0
+        if s > 0:
+            step = math.sqrt(
+                (hist[now, j, 0] - hist[before, j, 0]) ** 2
+                + (hist[now, j, 1] - hist[before, j, 1]) ** 2
+                + (hist[now, j, 2] - hist[before, j, 2]) ** 2
+            )
+        path[s % ring, j] = path[(s - 1) % ring, j] + step if s > 0 else 0.0
 
 
 @njit(cache=True)
@@ -469,7 +544,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     """
     (pos, vel, acc, cmd, hist, target, t_select, u_prime, halted, exists, last_d, last_own,
      lost_since, lost_time, max_cmd, fastest, noise, delay, time_constant, fault_step,
-     fault_mode, near) = robot  # fmt: skip
+     fault_mode, near, path, mark, gap) = robot  # fmt: skip
     until, leader_vel = leader
     (bound, dt, seed, step_begin, step_end, total_steps, record_every, tick_steps, dropout,
      lost_mode, lost_timeout, model) = settings  # fmt: skip
@@ -478,11 +553,14 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     rec_time, rec_pos, rec_vel, rec_r, rec_theta, rec_accel = frames
     n_agents = pos.shape[0]
     h_len = hist.shape[0]
-    max_delay = 0
+    max_delay, least_delay = 0, delay[1] if n_agents > 1 else 0
     rho_max = 0.0
+    outer_max = 0.0
     noise_max = 0.0
     for i in range(1, n_agents):
         max_delay = max(max_delay, delay[i])
+        least_delay = min(least_delay, delay[i])
+        outer_max = max(outer_max, table[i, OUTER])
         rho_max = max(rho_max, table[i, RHO])
         noise_max = max(noise_max, noise[i])
     lag = np.empty(n_agents)
@@ -507,6 +585,8 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     for s in range(step_begin, step_end):
         t = s * dt
         hist[s % h_len] = pos
+        if resting > 0:
+            _add_paths(hist, path, s)
         if has_faults and _apply_faults(fault_step, fault_mode, s, exists, halted):
             tree_valid = False
             resting = _resting(target, exists, halted)
@@ -514,9 +594,12 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             cell = sensing_cell(rho_max, fastest[0], max_delay + tick_steps + 1, dt, noise_max)
             inv_cell = 1.0 / cell
             if resting > 0 and s >= tick_steps:
+                # a follower beyond the 27 cells is this far from any delayed position of j
+                floor = cell - fastest[0] * max_delay * dt - outer_max - NOISE_REACH * noise_max
+                budget = (path, mark, gap, least_delay, max_delay, max(0.0, floor))
                 select_all(
                     table, sensing, hist, s, tick_steps, s // tick_steps, pos, target, exists,
-                    halted, inv_cell, near, best,
+                    halted, inv_cell, near, best, budget,
                 )  # fmt: skip
             resting -= tick(
                 table, sensing, control, hist, s, t, target, t_select, u_prime, halted,
@@ -572,3 +655,15 @@ advance_parallel = compiled_variant(
     record=record_parallel,
 )
 """The time loop of imperfect robots with the serial or the threaded kernels."""
+advance_exhaustive = compiled_variant(
+    _advance,
+    parallel=False,
+    suffix="exhaustive",
+    tick=tick_serial,
+    move=move_serial,
+    record=record_serial,
+    select_all=compiled_variant(
+        select_all.py_func, parallel=False, suffix="exhaustive", TRAVEL_BUDGETS=False
+    ),
+)
+"""The serial loop with every mover tested at every tick (no travel budgets)."""

@@ -27,7 +27,9 @@ class RobotState(EngineState):
     ``lost_since`` (s, inf while the target is sensed), ``lost_time`` (s the target was not
     sensed), ``max_cmd_speed2`` / ``max_cmd_accel2`` (squared command ratios), ``fastest``
     (largest actual speed of any agent so far, m/s) and the per-agent imperfections
-    ``noise`` (m), ``delay`` (steps), ``time_constant`` (s), ``fault_step``, ``fault_mode``.
+    ``noise`` (m), ``delay`` (steps), ``time_constant`` (s), ``fault_step``, ``fault_mode``;
+    the movers' travel budgets ``path``, ``mark``, ``gap`` (see
+    :func:`swarmnav.engine.robot_loop.select_all`).
     """
 
     robot: dict[str, np.ndarray] = field(default_factory=dict)
@@ -74,6 +76,9 @@ def robot_arrays(scenario: Scenario, pos: np.ndarray) -> dict[str, np.ndarray]:
         ),
         "fault_step": fault_step,
         "fault_mode": fault_mode,
+        "path": np.zeros((ring, n_agents)),
+        "mark": np.zeros(n_agents),
+        "gap": np.zeros(n_agents),
     }
 
 
@@ -130,6 +135,9 @@ def advance_robots(
         robot["fault_step"],
         robot["fault_mode"],
         _near(table, state),
+        robot["path"],
+        robot["mark"],
+        robot["gap"],
     )
     advance = robot_loop.advance_parallel if threaded else robot_loop.advance_serial
     written, disconnected_at = advance(
