@@ -71,3 +71,19 @@ def test_one_percent_dropout_stops_robots_for_good_unless_they_hold(tmp_path):
     assert code == 1  # speed only: 1.00014 at 108.04 s
     assert held["guarantees"]["distance"]["held"] and held["guarantees"]["connectivity"]["held"]
     assert held["guarantees"]["speed"]["max_ratio"] == pytest.approx(1.00014, abs=1e-5)
+
+
+def test_the_envelope_of_the_paper_swarm_has_the_edges_the_readme_gives(tmp_path):
+    done = run_cli("envelope", "paper", "--out", "env", "--runs", "3", cwd=tmp_path, timeout=600)
+    assert done.returncode == 0, done.stderr
+    envelope = json.loads((tmp_path / "env" / "envelope.json").read_text())
+    edges = {name: axis.get("safe_max") for name, axis in envelope["axes"].items()}
+    assert edges["sensing.noise"] == 0.0
+    assert edges["sensing.dropout"] == 0.0
+    assert edges["sensing.delay"] == 0.2
+    assert edges["actuation.time_constant"] == 0.5
+    assert edges["leader.speed_factor"] == 1.0
+    assert envelope["axes"]["control.rate"]["safe_min"] == 5.0
+    grid = envelope["grid"]
+    assert grid["noise"] == [0.0, 0.001, 0.003, 0.01, 0.03, 0.05]
+    assert grid["safe_max"] == [1.0, 0.9, 0.9, 0.9, None, None]
