@@ -6,7 +6,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pytest
-from helpers import DELETE, changed
+from helpers import DELETE, changed, small_scenario
 
 from swarmnav.engine.driver import simulate
 from swarmnav.method.controller import FollowerController
@@ -266,3 +266,19 @@ def test_travel_budgets_skip_no_crossing(monkeypatch, tables):
     exhaustive = simulate(scenario, parallel=False)
     assert (budgeted.targets[1:] >= 0).sum() > 30  # a selection wave happened
     assert_same(budgeted, exhaustive)
+
+
+def test_with_noise_a_resting_follower_can_select_a_resting_neighbour_near_its_sphere():
+    """The jitter of a sensed displacement across a sphere looks like a crossing: follower 1
+    selects follower 2, at rest 1 mm outside its sphere rho' = 7 m, within a second."""
+    data = small_scenario()
+    data = changed(data, ("simulation", "duration"), 1.0)
+    data = changed(data, ("leader", "speed"), 0.01)  # crosses nobody's sphere within 1 s
+    data = changed(data, ("followers", 0, "position"), [0.0, 0.0, 5.5])
+    data = changed(data, ("followers", 1, "position"), [0.0, 7.001, 5.5])
+    data = changed(data, ("followers", 2, "position"), [-3.92, 0.48, 2.18])
+    data = changed(data, ("allow_unsafe",), True)
+    quiet = scenario_from_dict(data, "near", check_placement=False)
+    assert simulate(quiet, robot_loop=True).targets[1] == -1
+    noisy_data = changed(data, ("sensing",), {"noise": 0.01})
+    assert simulate(scenario_from_dict(noisy_data, "near", check_placement=False)).targets[1] == 2
