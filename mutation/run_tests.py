@@ -38,6 +38,7 @@ TESTS = {
     METHOD + "connectivity.py": [*PLACEMENT, *ENGINE],
     METHOD + "placement.py": [*PLACEMENT, "tests/engine/test_engine_small.py"],
     METHOD + "leader.py": ["tests/method/test_leader.py", *ENGINE],
+    METHOD + "sensing_noise.py": ["tests/method/test_sensing_noise.py"],
     "src/swarmnav/engine/loop.py": ENGINE,
     "src/swarmnav/engine/driver.py": ENGINE,
 }
