@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import signal
+import sys
 
 import pytest
 
@@ -48,3 +50,25 @@ def test_listening_again_forgets_earlier_signals(listening):
         interrupts.on_signal(signal.SIGINT, None)
     interrupts.stop_listening(interrupts.listen())
     interrupts.raise_if_interrupted()
+
+
+def test_an_interrupt_python_cannot_raise_is_kept_and_not_reported(monkeypatch):
+    """A signal that lands in a ctypes callback (llvmlite's, while Numba compiles) is
+    swallowed by Python; the user sees no traceback, and it is raised again later."""
+    reported = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda u: reported.append(u.exc_type))
+    before = sys.unraisablehook
+    previous = interrupts.listen()
+    try:
+        interrupt = ctypes.CFUNCTYPE(None)(lambda: interrupts.on_signal(signal.SIGINT, None))
+        interrupt()  # Python reports the exception through sys.unraisablehook, and goes on
+        assert reported == []
+        with pytest.raises(KeyboardInterrupt):
+            interrupts.raise_if_interrupted()
+        failure = ctypes.CFUNCTYPE(None)(lambda: 1 / 0)
+        failure()  # anything else is still reported
+        assert reported == [ZeroDivisionError]
+    finally:
+        interrupts.stop_listening(previous)
+        interrupts._received.clear()
+    assert sys.unraisablehook is before

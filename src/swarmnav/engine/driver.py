@@ -16,6 +16,7 @@ from ..method.parameters import RHO
 from ..method.selection_compiled import NO_TARGET
 from ..results.result import SimulationResult, Violation
 from ..scenario.scenario import Scenario
+from ..util.interrupts import raise_if_interrupted
 from . import loop
 from .robots import RobotState, advance_robots
 from .state import EngineState, loop_settings
@@ -89,6 +90,7 @@ def simulate(
         recorded += len(frames[0])
         sink.append(frames)
         chunk = _next_chunk(chunk, end - begin, time.perf_counter() - tick)
+        raise_if_interrupted()  # one Python swallowed (say, while Numba compiled)
         begin = end
         if progress is not None:
             progress(min(begin, total), total)
