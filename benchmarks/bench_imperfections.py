@@ -5,8 +5,10 @@
 Runs the paper swarm (and, with ``--followers N``, a random swarm of N followers with a
 generated placement) ideal, then with each imperfection on its own and all together (noise
 1 cm at 50 Hz; delay 0.1 s; dropout 1 %; first-order lag 0.1 s; everything), interleaved,
-best of ``--repeat``; prints the time per step of each and its ratio to the ideal run. Swarm
-metrics are off (``metrics_every = 0``) so that the loops alone are compared.
+best of ``--repeat``; prints the time per step of each, its ratio to the ideal run, and how
+many followers had selected a target by the end (a moving follower costs more than one at
+rest, and noise makes followers near a sphere select early, so a noisy swarm has more of them).
+Swarm metrics are off (``metrics_every = 0``) so that the loops alone are compared.
 """
 
 from __future__ import annotations
@@ -47,13 +49,11 @@ def base_dict(followers: int | None, duration: float) -> dict:
     return data
 
 
-def timed(scenario, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.perf_counter()
-        sn.simulate(scenario)
-        best = min(best, time.perf_counter() - start)
-    return best
+def timed(scenario) -> tuple[float, int]:
+    """Wall time (s) of one run, and how many followers selected a target in it."""
+    start = time.perf_counter()
+    result = sn.simulate(scenario)
+    return time.perf_counter() - start, int((result.targets[1:] >= 0).sum())
 
 
 def main() -> None:
@@ -71,17 +71,27 @@ def main() -> None:
     for scenario in scenarios.values():  # compile, or load the cache, before timing
         sn.simulate(scenario.with_changes(duration=scenario.dt * 10))
     best = dict.fromkeys(scenarios, float("inf"))
+    selected = dict.fromkeys(scenarios, 0)
     for _ in range(args.repeat):  # interleaved, so the machine's load touches all alike
         for name, scenario in scenarios.items():
-            best[name] = min(best[name], timed(scenario, 1))
+            wall, selected[name] = timed(scenario)
+            best[name] = min(best[name], wall)
     steps = next(iter(scenarios.values())).steps
     n = next(iter(scenarios.values())).n
     print(f"{n} followers, {steps} steps, best of {args.repeat}")
     rows = {}
     for name, wall in best.items():
         ratio = wall / best["ideal"]
-        rows[name] = {"wall_s": wall, "us_per_step": 1e6 * wall / steps, "ratio": ratio}
-        print(f"  {name:24s} {1e6 * wall / steps:9.2f} us/step   {ratio:5.2f} x ideal")
+        rows[name] = {
+            "wall_s": wall,
+            "us_per_step": 1e6 * wall / steps,
+            "ratio": ratio,
+            "selected": selected[name],
+        }
+        print(
+            f"  {name:24s} {1e6 * wall / steps:9.2f} us/step   {ratio:5.2f} x ideal"
+            f"   {selected[name]:6d} selected"
+        )
     if args.json:
         with open(args.json, "w") as handle:
             json.dump({"followers": n, "steps": steps, "runs": rows, **describe()}, handle)

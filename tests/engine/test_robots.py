@@ -245,12 +245,14 @@ def test_the_acceleration_limit_cuts_the_velocity_loop():
     [
         {"sensing": {"delay": 0.05}, "control": {"rate": 20.0}},
         {"sensing": {"noise": 0.03, "dropout": 0.02}, "control": {"rate": 50.0}},
+        {"sensing": {"noise": 0.01, "delay": 0.03}, "control": {"rate": 25.0}},
     ],
-    ids=["delayed", "noisy"],
+    ids=["delayed", "noisy", "noisy-delayed"],
 )
-def test_travel_budgets_skip_no_crossing(monkeypatch, tables):
-    """Movers tested only once they have travelled their budget select exactly what movers
-    tested at every tick select."""
+def test_shortcuts_skip_no_crossing(monkeypatch, tables):
+    """Pairs skipped until their mover has travelled its budget, or while their noise is
+    certainly too small, select exactly what every pair drawn in full at every tick selects
+    (each mover here has more resting followers near it than it keeps pairs for)."""
     from swarmnav.engine import robot_loop
 
     data, _ = scenario_dict("paper")

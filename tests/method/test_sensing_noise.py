@@ -7,7 +7,14 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from swarmnav.method.sensing_noise import gaussian, missed, noisy, uniform
+from swarmnav.method.sensing_noise import (
+    gaussian,
+    is_quiet,
+    missed,
+    noisy,
+    quiet_threshold,
+    uniform,
+)
 
 
 def test_the_noise_is_standard_normal_and_its_components_independent():
@@ -38,3 +45,37 @@ def test_noisy_adds_noise_scaled_by_its_deviation_and_nothing_without():
     assert (y - 2.0) == pytest.approx(0.5 * gaussian(0, 4, 1, 2, 1))
     assert (x - 1.0) == pytest.approx(0.5 * gaussian(0, 4, 1, 2, 0))
     assert (z - 3.0) == pytest.approx(0.5 * gaussian(0, 4, 1, 2, 2))
+
+
+def _splitmix_finalise(x: int) -> int:
+    mask = (1 << 64) - 1
+    x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & mask
+    x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & mask
+    return x ^ (x >> 31)
+
+
+def _uniform_by_hand(seed: int, tick: int, follower: int, agent: int, stream: int) -> float:
+    """The documented hash chain in Python integers, independent of the compiled one."""
+    mask = (1 << 64) - 1
+    x = _splitmix_finalise((seed * 0x9E3779B97F4A7C15 + tick) & mask)
+    x = _splitmix_finalise(x ^ ((follower * 0xBF58476D1CE4E5B9) & mask))
+    x = _splitmix_finalise(x ^ ((agent * 0x94D049BB133111EB) & mask))
+    x = _splitmix_finalise(x ^ ((stream * 0xD6E8FEB86659FD93 + 0x9E3779B97F4A7C15) & mask))
+    return ((x >> 11) + 0.5) / 2.0**53
+
+
+@pytest.mark.parametrize("draw", [(0, 0, 0, 0, 0), (7, 12345, 3, 9, 4), (2**31, 1, 2, 1, 6)])
+def test_each_uniform_is_the_documented_hash_chain_bit_for_bit(draw):
+    assert uniform(*draw) == _uniform_by_hand(*draw)
+
+
+def test_a_quiet_draw_is_smaller_than_its_size_and_most_draws_are_quiet_at_four_deviations():
+    noise, quiet_count = 0.01, 0
+    for size in (0.005, 0.02, 0.04):
+        threshold = quiet_threshold(size, noise)
+        for tick in range(3000):
+            x, y, z = noisy(5, tick, 1, 2, 0.0, 0.0, 0.0, noise)
+            quiet = is_quiet(5, tick, 1, 2, threshold)
+            assert not quiet or np.sqrt(x * x + y * y + z * z) < size
+            quiet_count += quiet and size == 0.04
+    assert quiet_count > 0.95 * 3000  # a bound that is not needlessly loose

@@ -421,7 +421,7 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
             loose > 0
             and disconnected_at == math.inf
             and not certificate_holds_moving(
-                table, pos, parent, child_start, child_items, movers, n_movers
+                table, pos, parent, child_start, child_items, movers, n_movers, len(pos) - 1
             )
         ):
             if leader_semi_connected_tree(table, pos, visited, queue, parent, everyone):

@@ -32,7 +32,11 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..method.connectivity import certificate_holds, leader_semi_connected_tree
+from ..method.connectivity import (
+    certificate_holds_moving,
+    leader_semi_connected_tree,
+    tree_children,
+)
 from ..method.guarantees import ACCEL, DISTANCE, LIMIT, SPEED, VIOLATION_TOLERANCE
 from ..method.imperfections import (
     ACTUATION_IDEAL,
@@ -45,14 +49,18 @@ from ..method.law_compiled import law_row
 from ..method.leader import leader_velocity
 from ..method.parameters import INNER, MIN, OUTER, RHO, A
 from ..method.selection_compiled import NO_TARGET, TIE_TOLERANCE, crossing_fraction, tie_key
-from ..method.sensing_noise import missed, noisy
+from ..method.sensing_noise import is_quiet, missed, noisy, quiet_threshold
 from ..util import grid
 from .loop import GAP_SAFETY, compiled_variant, record_parallel, record_serial
 
 LIMIT2 = LIMIT * LIMIT
-TRAVEL_BUDGETS = True
-"""Whether a mover is tested only once it has travelled its budget (every tick otherwise:
-the variant :data:`advance_exhaustive` that tests hold the budgets to)."""
+SHORTCUTS = True
+"""Whether pairs that cannot cross are skipped: a pair with a mover until the mover has
+travelled its budget, and a pair whose noise is certainly too small. Without them (the
+variant :data:`advance_exhaustive` that tests hold them to) every candidate pair is drawn
+in full at every tick."""
+PAIRS = 16
+"""Resting followers kept per mover, with the travel after which each must be tested."""
 NOISE_REACH = 14.0
 """Noise deviations beyond the sensing radius within which an agent may still be sensed
 (8 per component, times sqrt(3))."""
@@ -85,16 +93,23 @@ def _detects(table, sensing, hist, s, i, j, tick, exists):
 
 
 @njit(cache=True, inline="always")
-def _may_cross(table, i, d0x, d0y, d0z, d1x, d1y, d1z, reach):
-    """Whether displacements sensed within ``reach`` (m) of the true ones ``d0`` and ``d1``
-    can cross sphere ``rho'`` or ``rho''`` of follower ``i``: the true segment's distance
-    from ``i`` lies between ``min(|d0|, |d1|) - |d1 - d0|`` and ``max(|d0|, |d1|)``."""
+def _crossing_slack(table, i, d0x, d0y, d0z, d1x, d1y, d1z):
+    """How far (m) the sensed displacements may lie from the true ones ``d0`` and ``d1``
+    while no crossing of sphere ``rho'`` or ``rho''`` of follower ``i`` between them can be
+    sensed (negative when the true ones may cross).
+
+    The true segment's distance from ``i`` lies between ``low = min(|d0|, |d1|) - |d1 -
+    d0|`` and ``high = max(|d0|, |d1|)``; a sensed segment whose ends are each within ``b``
+    of the true ones lies between ``low - b`` and ``high + b``. It can cross a sphere of
+    radius ``R`` only if ``R`` lies in that range, and it is sensed only if ``low - b <=
+    rho``."""
     r0 = math.sqrt(d0x * d0x + d0y * d0y + d0z * d0z)
     r1 = math.sqrt(d1x * d1x + d1y * d1y + d1z * d1z)
     step = math.sqrt((d1x - d0x) ** 2 + (d1y - d0y) ** 2 + (d1z - d0z) ** 2)
-    low, high = min(r0, r1) - step - reach, max(r0, r1) + reach
+    low, high = min(r0, r1) - step, max(r0, r1)
     outer, inner = table[i, OUTER], table[i, INNER]
-    return (low <= outer <= high or low <= inner <= high) and low <= table[i, RHO]
+    spheres = min(max(low - outer, outer - high), max(low - inner, inner - high))
+    return max(low - table[i, RHO], spheres)
 
 
 @njit(cache=True, inline="always")
@@ -108,13 +123,27 @@ def _crossing(table, sensing, hist, s, tick_steps, i, j, tick):
         return math.inf
     d1x, d1y, d1z = _sensed(hist, s, delay, i, j)
     d0x, d0y, d0z = _sensed(hist, s - tick_steps, delay, i, j)
-    if not _may_cross(table, i, d0x, d0y, d0z, d1x, d1y, d1z, NOISE_REACH * noise):
+    slack = _crossing_slack(table, i, d0x, d0y, d0z, d1x, d1y, d1z)
+    if NOISE_REACH * noise < slack:
         return math.inf
+    if SHORTCUTS and noise > 0.0 and slack > GAP_SAFETY:
+        quiet = quiet_threshold(slack - GAP_SAFETY, noise)
+        if is_quiet(seed, tick, i, j, quiet) and is_quiet(seed, tick - 1, i, j, quiet):
+            return math.inf
     d1x, d1y, d1z = noisy(seed, tick, i, j, d1x, d1y, d1z, noise)
     if d1x * d1x + d1y * d1y + d1z * d1z > rho * rho:
         return math.inf
     d0x, d0y, d0z = noisy(seed, tick - 1, i, j, d0x, d0y, d0z, noise)
-    if d0x * d0x + d0y * d0y + d0z * d0z > rho * rho:
+    return _sensed_crossing(table, i, d0x, d0y, d0z, d1x, d1y, d1z)
+
+
+@njit(cache=True, inline="always")
+def _sensed_crossing(table, i, d0x, d0y, d0z, d1x, d1y, d1z):
+    """When (fraction of the tick interval) the sensed displacements ``d0`` (tick ``k - 1``)
+    and ``d1`` (tick ``k``) cross sphere ``rho'`` or ``rho''`` of follower ``i``; inf if they
+    do not, or if either lies beyond ``rho`` (not sensed)."""
+    rho2 = table[i, RHO] * table[i, RHO]
+    if d1x * d1x + d1y * d1y + d1z * d1z > rho2 or d0x * d0x + d0y * d0y + d0z * d0z > rho2:
         return math.inf
     return min(
         crossing_fraction(d0x, d0y, d0z, d1x, d1y, d1z, table[i, OUTER]),
@@ -123,17 +152,25 @@ def _crossing(table, sensing, hist, s, tick_steps, i, j, tick):
 
 
 @njit(cache=True, inline="always")
-def _consider(table, sensing, hist, s, tick_steps, tick, i, j, chosen):
-    """Offer agent ``j`` to resting follower ``i``: the earliest crossing wins, crossings
-    within :data:`TIE_TOLERANCE` of it are ranked by :func:`tie_key` (offering the same pair
-    twice changes nothing). ``chosen`` is ``(agent, fraction, key)`` arrays."""
+def _offer(seed, i, j, tau, chosen):
+    """Offer agent ``j``, sensed crossing at ``tau``, to resting follower ``i``: the earliest
+    crossing wins, crossings within :data:`TIE_TOLERANCE` of it are ranked by
+    :func:`tie_key` (offering the same pair twice changes nothing). ``chosen`` is ``(agent,
+    fraction, key)`` arrays."""
     best, best_tau, best_key = chosen
-    tau = _crossing(table, sensing, hist, s, tick_steps, i, j, tick)
     if tau == math.inf or tau > best_tau[i] + TIE_TOLERANCE:
         return
-    key = tie_key(sensing[3], i, j)
+    key = tie_key(seed, i, j)
     if tau < best_tau[i] - TIE_TOLERANCE or best[i] == NO_TARGET or key < best_key[i]:
         best[i], best_tau[i], best_key[i] = j, min(tau, best_tau[i]), key
+
+
+@njit(cache=True, inline="always")
+def _consider(table, sensing, hist, s, tick_steps, tick, i, j, chosen):
+    """Offer agent ``j`` to resting follower ``i`` (:func:`_offer`) if ``i`` sensed it cross
+    a sphere between the last two ticks (:func:`_crossing`)."""
+    tau = _crossing(table, sensing, hist, s, tick_steps, i, j, tick)
+    _offer(sensing[3], i, j, tau, chosen)
 
 
 @njit(cache=True, inline="always")
@@ -163,64 +200,160 @@ def select_all(
     near,
     best,
     budget,
+    movers,
 ):
     """What every resting follower selects at tick ``tick`` (step ``s``): ``best`` is
     ``(agent, crossing fraction of the tick interval, key)`` arrays, ``NO_TARGET`` where
     nothing crossed.
 
-    Candidates are the moving agents (:func:`_movers`) within a grid cell (``1 /
-    inv_cell``, see :func:`sensing_cell`) of the follower, tested from the movers' side as
-    in :mod:`.loop`, and the agents at rest whose distance lies within reach of the noise of
-    one of its spheres (``near``: rows of :func:`near_spheres`); no other agent's sensed
-    displacement can cross a sphere. As in :mod:`.loop`, a mover is tested again only once
-    it has travelled (in the delayed positions any follower senses) the distance to the
-    nearest sphere it could be sensed crossing: ``budget`` is ``(path, mark, gap, least
-    delay, most delay, floor)``, with ``path`` the ring of each agent's path length (m) up to
-    each step, ``mark`` its path length at the oldest delayed step its last test saw, ``gap``
-    the distance then left (m), and ``floor`` the least distance (m) to a sphere of a follower
-    beyond the grid's 27 cells."""
+    Candidates are the moving agents (``movers``: :func:`_movers`) near the follower, tested
+    from the movers' side as in :mod:`.loop`, and the agents at rest whose distance lies
+    within reach of the noise of one of its spheres (``near``: rows of
+    :func:`near_spheres`); no other agent's sensed displacement can cross a sphere. ``near``
+    also holds, per pair, ``quiet_tick`` (the last tick at which its noise was certainly too
+    small to cross a sphere), ``sensed_tick`` and ``sensed`` (the last tick at which its
+    displacement was drawn, and that displacement): a pair is drawn in full only when the
+    noise at this tick or the one before may be large enough.
+
+    A pair (resting follower ``i``, mover ``j``) is tested again only once ``j`` has
+    travelled, in the delayed positions any follower senses, the distance (less the noise's
+    reach) from its sensed displacement to ``i``'s nearest sphere: ``budget`` is ``(path,
+    pairs, least delay, most delay, floor)``, with ``path`` the ring of each agent's path
+    length (m) up to each step and ``floor`` the least distance (m) to a sphere of a follower
+    beyond the grid's 27 cells. ``pairs`` is ``(partner, due, count, renew)``: for each
+    mover, up to :data:`PAIRS` resting followers (those nearest a sphere) and the path length
+    of the mover at which each pair is due, and the path length at which every follower in
+    the 27 cells (1 / ``inv_cell``, see :func:`sensing_cell`) is tested and the pairs
+    renewed."""
     chosen, chosen_tau, _ = best
-    near_starts, near_items = near
-    path, mark, gap, least_delay, most_delay, floor = budget
-    budgets = TRAVEL_BUDGETS
+    seed = sensing[3]
+    path, pairs, least_delay, most_delay, floor = budget
+    renew = pairs[3]
     ring = path.shape[0]
-    resting = np.empty(pos.shape[0], dtype=np.int64)
-    count = 0
     for i in range(1, pos.shape[0]):
         chosen[i], chosen_tau[i] = NO_TARGET, math.inf
-        if target[i] == NO_TARGET and exists[i] and not halted[i]:
-            resting[count] = i
-            count += 1
-    starts, items, mask = grid.build(pos, resting[:count], inv_cell)
-    movers = _movers(target, exists, halted)
+    grid_arrays = (np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), 0)
+    built = False
     for m in range(len(movers)):
         j = movers[m]
-        if budgets and path[max(0, s - least_delay) % ring, j] - mark[j] < gap[j]:
+        now = path[max(0, s - least_delay) % ring, j]
+        oldest = path[max(0, s - most_delay) % ring, j]
+        if SHORTCUTS and now < renew[j]:
+            _test_due_pairs(table, sensing, hist, s, tick_steps, tick, target, exists,
+                            halted, j, now, oldest, pairs, best)  # fmt: skip
             continue
-        left = floor
-        cx, cy, cz = grid.cell_of(pos[j, 0], pos[j, 1], pos[j, 2], inv_cell)
-        for q in range(27):
-            b = grid.neighbour_bucket(cx, cy, cz, q, mask)
-            for k in range(starts[b], starts[b + 1]):
-                i = items[k]
-                left = min(left, _sphere_gap(table, sensing, hist, s, i, j))
-                _consider(table, sensing, hist, s, tick_steps, tick, i, j, best)
-        gap[j] = left - GAP_SAFETY
-        mark[j] = path[max(0, s - most_delay) % ring, j]
-    for c in range(count):
-        i = resting[c]
+        if not built:
+            grid_arrays = grid.build(pos, _resting_members(target, exists, halted), inv_cell)
+            built = True
+        _renew_pairs(table, sensing, hist, s, tick_steps, tick, pos, j, oldest, floor,
+                     grid_arrays, inv_cell, pairs, best)  # fmt: skip
+    noise, dropout = sensing[0], sensing[2]
+    near_starts, near_items, thresholds, quiet_tick, sensed_tick, sensed = near
+    for i in range(1, pos.shape[0]):
+        if near_starts[i] == near_starts[i + 1] or target[i] != NO_TARGET or halted[i]:
+            continue
+        if not exists[i]:
+            continue
         for k in range(near_starts[i], near_starts[i + 1]):
-            if exists[near_items[k]]:
-                _consider(table, sensing, hist, s, tick_steps, tick, i, near_items[k], best)
+            j = near_items[k]
+            if target[j] != NO_TARGET or halted[j] or not exists[j]:
+                continue  # a mover: tested from its side
+            if not SHORTCUTS:
+                _consider(table, sensing, hist, s, tick_steps, tick, i, j, best)
+                continue
+            # skipped while the noise is too small to cross at this tick and the one before
+            if is_quiet(seed, tick, i, j, thresholds[k]):
+                quiet_before = quiet_tick[k] == tick - 1 or (
+                    quiet_tick[k] < tick - 1
+                    and sensed_tick[k] < tick - 1
+                    and is_quiet(seed, tick - 1, i, j, thresholds[k])
+                )
+                quiet_tick[k] = tick
+                if quiet_before:
+                    continue
+            if missed(seed, tick, i, j, dropout) or missed(seed, tick - 1, i, j, dropout):
+                continue
+            # both rest: the true displacement is the same at every tick
+            dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
+            if sensed_tick[k] == tick - 1:
+                d0x, d0y, d0z = sensed[k, 0], sensed[k, 1], sensed[k, 2]
+            else:
+                d0x, d0y, d0z = noisy(seed, tick - 1, i, j, dx, dy, dz, noise[i])
+            d1x, d1y, d1z = noisy(seed, tick, i, j, dx, dy, dz, noise[i])
+            sensed[k, 0], sensed[k, 1], sensed[k, 2] = d1x, d1y, d1z
+            sensed_tick[k] = tick
+            tau = _sensed_crossing(table, i, d0x, d0y, d0z, d1x, d1y, d1z)
+            _offer(seed, i, j, tau, best)
+
+
+@njit(cache=True, inline="always")
+def _test_due_pairs(
+    table, sensing, hist, s, tick_steps, tick, target, exists, halted, j, now, oldest, pairs,
+    best,
+):  # fmt: skip
+    """Test mover ``j`` against the resting followers of its pairs that are due (its path
+    length ``now`` has reached theirs), and set when each is due next (from ``oldest``, its
+    path length at the oldest delayed step sensed now); a follower no longer resting is never
+    due again."""
+    partner, due, count, _ = pairs
+    for e in range(count[j]):
+        if now < due[j, e]:
+            continue
+        i = partner[j, e]
+        if target[i] != NO_TARGET or not exists[i] or halted[i]:
+            due[j, e] = math.inf
+            continue
+        _consider(table, sensing, hist, s, tick_steps, tick, i, j, best)
+        due[j, e] = oldest + _sphere_gap(table, sensing, hist, s, i, j) - GAP_SAFETY
+
+
+@njit(cache=True, inline="always")
+def _renew_pairs(
+    table, sensing, hist, s, tick_steps, tick, pos, j, oldest, floor, grid_arrays, inv_cell,
+    pairs, best,
+):  # fmt: skip
+    """Test mover ``j`` against every resting follower in the 27 cells around it, keep the
+    :data:`PAIRS` nearest a sphere as its pairs, and set the path length at which the others
+    (and those beyond the cells, ``floor`` m away at least) must be tested again."""
+    starts, items, mask = grid_arrays
+    partner, due, count, renew = pairs
+    horizon = floor
+    count[j] = 0
+    cx, cy, cz = grid.cell_of(pos[j, 0], pos[j, 1], pos[j, 2], inv_cell)
+    for q in range(27):
+        b = grid.neighbour_bucket(cx, cy, cz, q, mask)
+        for k in range(starts[b], starts[b + 1]):
+            i = items[k]
+            _consider(table, sensing, hist, s, tick_steps, tick, i, j, best)
+            gap = _sphere_gap(table, sensing, hist, s, i, j)
+            if gap >= horizon:
+                continue
+            if count[j] == PAIRS:  # drop the pair farthest from a sphere
+                far = 0
+                for e in range(1, PAIRS):
+                    if due[j, e] > due[j, far]:
+                        far = e
+                far_gap = due[j, far] - oldest + GAP_SAFETY
+                if gap >= far_gap:
+                    horizon = min(horizon, gap)
+                    continue
+                horizon = min(horizon, far_gap)
+                partner[j, far], due[j, far] = i, oldest + gap - GAP_SAFETY
+            else:
+                partner[j, count[j]], due[j, count[j]] = i, oldest + gap - GAP_SAFETY
+                count[j] += 1
+    renew[j] = oldest + horizon - GAP_SAFETY
 
 
 @njit(cache=True)
-def _add_paths(hist, path, s):
-    """Each agent's path length (m) up to step ``s``, into the ring ``path`` (the positions of
-    steps ``s - 1`` and ``s`` are in the ring ``hist``)."""
+def _add_paths(hist, path, s, movers):
+    """The path length (m) up to step ``s`` of each agent in ``movers``, into the ring
+    ``path`` (the positions of steps ``s - 1`` and ``s`` are in the ring ``hist``); the other
+    agents have not moved, and their path stays 0."""
     ring, h_len = path.shape[0], hist.shape[0]
     now, before = s % h_len, (s - 1) % h_len
-    for j in range(hist.shape[1]):
+    for m in range(len(movers)):
+        j = movers[m]
         step = 0.0
         if s > 0:
             step = math.sqrt(
@@ -235,8 +368,10 @@ def _add_paths(hist, path, s):
 def near_spheres(table, pos, target, noise):
     """For every follower at rest, the other agents at rest whose distance to it is within
     :data:`NOISE_REACH` noise deviations of its sphere ``rho'`` or ``rho''``: the only agents
-    at rest whose sensed displacement can cross them. Compressed rows ``(starts, items)``;
-    O(n) on a grid. With no noise there are none."""
+    at rest whose sensed displacement can cross them. Compressed rows ``(starts, items,
+    thresholds)``, with each pair's :func:`swarmnav.method.sensing_noise.quiet_threshold`
+    for the noise that cannot make it cross (while both rest); O(n) on a grid. With no noise
+    there are none."""
     n_agents = pos.shape[0]
     reach = np.empty(n_agents)
     rho_max, widest = 0.0, 0.0
@@ -246,7 +381,7 @@ def near_spheres(table, pos, target, noise):
         widest = max(widest, reach[i])
     starts = np.zeros(n_agents + 1, dtype=np.int64)
     if widest == 0.0:
-        return starts, np.empty(0, dtype=np.int64)
+        return starts, np.empty(0, dtype=np.int64), np.empty(0)
     resting = np.empty(n_agents, dtype=np.int64)
     count = 0
     for i in range(1, n_agents):
@@ -275,9 +410,27 @@ def near_spheres(table, pos, target, noise):
                     found.append(j)
                     starts[i + 1] += 1
     items = np.empty(len(found), dtype=np.int64)
-    for k in range(len(found)):
-        items[k] = found[k]
-    return starts, items
+    thresholds = np.ones(len(found))  # a product of uniforms never exceeds 1: never quiet
+    for i in range(1, n_agents):
+        for k in range(starts[i], starts[i + 1]):
+            j = items[k] = found[k]
+            dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
+            slack = _crossing_slack(table, i, dx, dy, dz, dx, dy, dz) - GAP_SAFETY
+            if slack > 0.0:
+                thresholds[k] = quiet_threshold(slack, noise[i])
+    return starts, items, thresholds
+
+
+@njit(cache=True)
+def _resting_members(target, exists, halted):
+    """The existing, working followers without a target."""
+    members = np.empty(len(target), dtype=np.int64)
+    count = 0
+    for i in range(1, len(target)):
+        if target[i] == NO_TARGET and exists[i] and not halted[i]:
+            members[count] = i
+            count += 1
+    return members[:count]
 
 
 @njit(cache=True)
@@ -516,11 +669,12 @@ def _apply_faults(fault_step, fault_mode, s, exists, halted):
 
 
 @njit(cache=True)
-def _fastest(vel, exists, fastest):
-    """Raise ``fastest`` to the largest speed (m/s) of any existing agent now."""
-    for i in range(vel.shape[0]):
-        if exists[i]:
-            fastest = max(fastest, math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2))
+def _fastest(vel, movers, fastest):
+    """Raise ``fastest`` to the largest speed (m/s) of any agent in ``movers`` now (the others
+    are at rest)."""
+    for m in range(len(movers)):
+        i = movers[m]
+        fastest = max(fastest, math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2))
     return fastest
 
 
@@ -544,7 +698,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     """
     (pos, vel, acc, cmd, hist, target, t_select, u_prime, halted, exists, last_d, last_own,
      lost_since, lost_time, max_cmd, fastest, noise, delay, time_constant, fault_step,
-     fault_mode, near, path, mark, gap) = robot  # fmt: skip
+     fault_mode, near, path, pairs) = robot  # fmt: skip
     until, leader_vel = leader
     (bound, dt, seed, step_begin, step_end, total_steps, record_every, tick_steps, dropout,
      lost_mode, lost_timeout, model) = settings  # fmt: skip
@@ -572,7 +726,11 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     visited = np.zeros(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
     parent = np.full(n_agents, -1, dtype=np.int64)
+    child_start = np.zeros(n_agents + 1, dtype=np.int64)
+    child_items = np.zeros(n_agents, dtype=np.int64)
     tree_valid = False
+    movers = _movers(target, exists, halted)
+    in_graph = exists[1:].sum()
     disconnected_at = math.inf
     written = 0
     has_faults = fault_step.max() >= step_begin
@@ -586,26 +744,31 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         t = s * dt
         hist[s % h_len] = pos
         if resting > 0:
-            _add_paths(hist, path, s)
+            _add_paths(hist, path, s, movers)
         if has_faults and _apply_faults(fault_step, fault_mode, s, exists, halted):
             tree_valid = False
             resting = _resting(target, exists, halted)
+            movers = _movers(target, exists, halted)
+            in_graph = exists[1:].sum()
         if s % tick_steps == 0:
             cell = sensing_cell(rho_max, fastest[0], max_delay + tick_steps + 1, dt, noise_max)
             inv_cell = 1.0 / cell
             if resting > 0 and s >= tick_steps:
                 # a follower beyond the 27 cells is this far from any delayed position of j
                 floor = cell - fastest[0] * max_delay * dt - outer_max - NOISE_REACH * noise_max
-                budget = (path, mark, gap, least_delay, max_delay, max(0.0, floor))
+                budget = (path, pairs, least_delay, max_delay, max(0.0, floor))
                 select_all(
                     table, sensing, hist, s, tick_steps, s // tick_steps, pos, target, exists,
-                    halted, inv_cell, near, best, budget,
+                    halted, inv_cell, near, best, budget, movers,
                 )  # fmt: skip
-            resting -= tick(
+            selected = tick(
                 table, sensing, control, hist, s, t, target, t_select, u_prime, halted,
                 exists, last_d, last_own, lost_since, lost_time, cmd, max_cmd_speed2,
                 max_cmd_accel2, best[0], best[1],
             )  # fmt: skip
+            if selected > 0:
+                resting -= selected
+                movers = _movers(target, exists, halted)
         lx, ly, lz = leader_velocity(until, leader_vel, t)
         vel[0, 0], vel[0, 1], vel[0, 2] = lx, ly, lz
         new_pos[0, 0] = pos[0, 0] + dt * lx
@@ -617,11 +780,18 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             window_accel2, first_time, first_value,
         )  # fmt: skip
         if resting > 0:  # only selection needs it, and no follower rests again
-            fastest[0] = _fastest(vel, exists, fastest[0])
+            fastest[0] = _fastest(vel, movers, fastest[0])
         searched = loose > 0 and disconnected_at == math.inf
-        if searched and not (tree_valid and certificate_holds(table, pos, parent, exists)):
+        if searched and not (
+            tree_valid
+            and certificate_holds_moving(
+                table, pos, parent, child_start, child_items, movers, len(movers), in_graph
+            )
+        ):
             tree_valid = leader_semi_connected_tree(table, pos, visited, queue, parent, exists)
-            if not tree_valid:
+            if tree_valid:
+                tree_children(parent, child_start, child_items)
+            else:
                 disconnected_at = t
         if s % record_every == 0 or s == total_steps:
             record(
@@ -655,6 +825,16 @@ advance_parallel = compiled_variant(
     record=record_parallel,
 )
 """The time loop of imperfect robots with the serial or the threaded kernels."""
+_crossing_exhaustive = compiled_variant(
+    _crossing.py_func, parallel=False, suffix="exhaustive", inline="always", SHORTCUTS=False
+)
+_consider_exhaustive = compiled_variant(
+    _consider.py_func,
+    parallel=False,
+    suffix="exhaustive",
+    inline="always",
+    _crossing=_crossing_exhaustive,
+)
 advance_exhaustive = compiled_variant(
     _advance,
     parallel=False,
@@ -663,7 +843,19 @@ advance_exhaustive = compiled_variant(
     move=move_serial,
     record=record_serial,
     select_all=compiled_variant(
-        select_all.py_func, parallel=False, suffix="exhaustive", TRAVEL_BUDGETS=False
+        select_all.py_func,
+        parallel=False,
+        suffix="exhaustive",
+        SHORTCUTS=False,
+        _consider=_consider_exhaustive,
+        _renew_pairs=compiled_variant(
+            _renew_pairs.py_func,
+            parallel=False,
+            suffix="exhaustive",
+            inline="always",
+            _consider=_consider_exhaustive,
+        ),
     ),
 )
-"""The serial loop with every mover tested at every tick (no travel budgets)."""
+"""The serial loop without :data:`SHORTCUTS`: every mover tested against every resting
+follower near it, and every pair near a sphere drawn in full, at every tick."""

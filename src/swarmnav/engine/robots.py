@@ -28,7 +28,7 @@ class RobotState(EngineState):
     sensed), ``max_cmd_speed2`` / ``max_cmd_accel2`` (squared command ratios), ``fastest``
     (largest actual speed of any agent so far, m/s) and the per-agent imperfections
     ``noise`` (m), ``delay`` (steps), ``time_constant`` (s), ``fault_step``, ``fault_mode``;
-    the movers' travel budgets ``path``, ``mark``, ``gap`` (see
+    the travel budgets ``path``, ``partner``, ``due``, ``pair_count``, ``renew`` (see
     :func:`swarmnav.engine.robot_loop.select_all`).
     """
 
@@ -77,19 +77,24 @@ def robot_arrays(scenario: Scenario, pos: np.ndarray) -> dict[str, np.ndarray]:
         "fault_step": fault_step,
         "fault_mode": fault_mode,
         "path": np.zeros((ring, n_agents)),
-        "mark": np.zeros(n_agents),
-        "gap": np.zeros(n_agents),
+        "partner": np.zeros((n_agents, robot_loop.PAIRS), dtype=np.int64),
+        "due": np.zeros((n_agents, robot_loop.PAIRS)),
+        "pair_count": np.zeros(n_agents, dtype=np.int64),
+        "renew": np.zeros(n_agents),
     }
 
 
-def _near(table: np.ndarray, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
+def _near(table: np.ndarray, state: RobotState) -> tuple[np.ndarray, ...]:
     """The pairs at rest near a sphere (:func:`swarmnav.engine.robot_loop.near_spheres`), from
-    the positions and targets of the run's start, computed at its first step."""
+    the positions and targets of the run's start, computed at its first step, with room for
+    the last tick at which each pair's noise was too small to cross, the last tick at which its
+    displacement was sensed, and that displacement (none yet)."""
     robot = state.robot
-    if "near_starts" not in robot:
-        starts, items = robot_loop.near_spheres(table, state.pos, state.target, robot["noise"])
-        robot["near_starts"], robot["near_items"] = starts, items
-    return robot["near_starts"], robot["near_items"]
+    if "near" not in robot:
+        near = robot_loop.near_spheres(table, state.pos, state.target, robot["noise"])
+        never = np.full(len(near[1]), -2, dtype=np.int64)
+        robot["near"] = (*near, never, never.copy(), np.zeros((len(near[1]), 3)))
+    return robot["near"]
 
 
 def advance_robots(
@@ -136,8 +141,7 @@ def advance_robots(
         robot["fault_mode"],
         _near(table, state),
         robot["path"],
-        robot["mark"],
-        robot["gap"],
+        (robot["partner"], robot["due"], robot["pair_count"], robot["renew"]),
     )
     advance = robot_loop.advance_parallel if threaded else robot_loop.advance_serial
     written, disconnected_at = advance(

@@ -59,16 +59,18 @@ def tree_children(parent, child_start, child_items):
 
 
 @njit(cache=True)
-def certificate_holds_moving(table, pos, parent, child_start, child_items, movers, n_movers):
+def certificate_holds_moving(
+    table, pos, parent, child_start, child_items, movers, n_movers, followers
+):  # fmt: skip
     """Whether the spanning tree ``parent`` (agent -> the agent it senses, from
     :func:`leader_semi_connected_tree`) still proves leader semi-connectivity: every follower
     still senses its parent. When it does not, a new search must decide. Only the edges with
     a moving end are checked: ``movers[:n_movers]`` are the agents that may have moved since
     the search that built ``parent`` (and its :func:`tree_children`); every other agent has
     not moved since t = 0, so an edge between two of them still holds. False when ``parent``
-    is not a whole tree (``child_start[-1]`` counts its edges). O(movers and their
-    children)."""
-    if child_start[-1] != pos.shape[0] - 1:
+    does not span all ``followers`` (the followers in the graph; ``child_start[-1]`` counts
+    the tree's edges). O(movers and their children)."""
+    if child_start[-1] != followers:
         return False
     for k in range(n_movers):
         m = movers[k]
@@ -81,22 +83,11 @@ def certificate_holds_moving(table, pos, parent, child_start, child_items, mover
 
 
 @njit(cache=True)
-def certificate_holds(table, pos, parent, exists):
-    """Whether the spanning tree ``parent`` of the agents that ``exists`` (bool per agent)
-    still proves leader semi-connectivity: every existing follower still senses its parent.
-    O(n); for swarms where any agent may have moved (imperfect robots)."""
-    for i in range(1, pos.shape[0]):
-        if exists[i] and (parent[i] < 0 or not _senses(table, pos, parent[i], i)):
-            return False
-    return True
-
-
-@njit(cache=True)
 def leader_semi_connected_tree(table, pos, visited, queue, parent, exists):
     """:func:`leader_semi_connected_grid` among the agents that ``exists`` (bool per agent;
     the others are not in the graph), also writing the search tree to ``parent`` (int64 per
     agent: the agent each reached follower was reached from; -1 otherwise), a certificate for
-    :func:`certificate_holds_moving` and :func:`certificate_holds`."""
+    :func:`certificate_holds_moving`."""
     parent[:] = -1
     reach_max = 0.0
     count = 0
