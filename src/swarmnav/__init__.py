@@ -10,6 +10,7 @@ from .util.version import __version__
 
 _LAZY = {
     "simulate": ("engine.driver", "simulate"),
+    "FollowerBank": ("engine.bank", "FollowerBank"),
     "FollowerController": ("method.controller", "FollowerController"),
     "control_law": ("method.law", "control_law"),
     "LeaderPath": ("method.leader", "LeaderPath"),
@@ -60,6 +61,7 @@ def __getattr__(name: str):
 
 __all__ = [
     "Follower",
+    "FollowerBank",
     "FollowerController",
     "Gains",
     "LeaderPath",
