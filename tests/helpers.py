@@ -85,14 +85,18 @@ ENV = {**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"}
 
 
 def run_cli(
-    *args: str | Path, cwd: Path | None = None, timeout: float = 600
+    *args: str | Path,
+    cwd: Path | None = None,
+    timeout: float = 600,
+    env: dict[str, str] | None = None,
 ) -> subprocess.CompletedProcess[str]:
-    """``swarmnav ARGS`` in a subprocess; its exit status, stdout and stderr as text."""
+    """``swarmnav ARGS`` in a subprocess; its exit status, stdout and stderr as text.
+    ``env`` adds to (or replaces) variables of the environment."""
     return subprocess.run(
         [*COMMAND, *map(str, args)],
         capture_output=True,
         text=True,
-        env=ENV,
+        env={**ENV, **(env or {})},
         cwd=cwd,
         timeout=timeout,
         check=False,

@@ -6,7 +6,18 @@ from __future__ import annotations
 import pytest
 from helpers import PACKAGE, imports_of, module_name
 
-LAYERS = ("util", "method", "scenario", "frames", "viz", "results", "engine", "studies", "cli")
+LAYERS = (
+    "util",
+    "method",
+    "scenario",
+    "frames",
+    "viz",
+    "results",
+    "engine",
+    "flight",
+    "studies",
+    "cli",
+)
 """The subpackages from the bottom up: each may import only those before it."""
 TOP = len(LAYERS)  # the package's own __init__ and __main__ sit above every layer
 

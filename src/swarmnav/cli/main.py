@@ -40,10 +40,12 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def _run(args: list[str]) -> object:
+    if _flies(args):  # crazyflow needs it set before anything imports SciPy
+        os.environ["SCIPY_ARRAY_API"] = "1"
     import typer
 
     from ..util.errors import SwarmnavError
-    from . import analysis, envelope, run, studies  # noqa: F401  (each registers its commands on ``app``)
+    from . import analysis, envelope, fly, run, studies  # noqa: F401  (each registers its commands on ``app``)
     from .app import BadInput, app, fail
 
     usage_error = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
@@ -69,6 +71,15 @@ def _run(args: list[str]) -> object:
     except MemoryError:
         fail("not enough memory for this input (make it smaller)")
     return None
+
+
+def _flies(args: list[str]) -> bool:
+    """Whether the command line flies quadrotors: ``fly``, or ``--backend crazyflow``."""
+    backend = any(
+        a == "--backend=crazyflow" or (a == "--backend" and b == "crazyflow")
+        for a, b in zip(args, [*args[1:], ""], strict=True)
+    )
+    return (bool(args) and args[0] == "fly") or backend
 
 
 def _interrupted(error: BaseException) -> int:
