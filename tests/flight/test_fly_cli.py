@@ -19,7 +19,8 @@ needs_crazyflow = pytest.mark.skipif(
 
 @pytest.fixture(scope="module")
 def scenario_file(tmp_path_factory):
-    """Followers 1-3 of Table 1, 3 s, frames every 0.1 s, commands at 50 Hz and sensing noise of 1 cm."""
+    """Followers 1-3 of Table 1, 3 s, frames every 0.1 s, commands at 50 Hz, sensing noise
+    of 1 cm."""
     data = small_scenario()
     data["simulation"].update(duration=3.0, record_every=10)
     data["leader"]["segments"][-1]["until"] = 3.0
@@ -35,9 +36,9 @@ def flown(scenario_file, tmp_path_factory):
     if importlib.util.find_spec("crazyflow") is None:
         pytest.skip("the extra swarmnav[flight] is not installed")
     out = tmp_path_factory.mktemp("flight") / "three"
-    done = run_cli("fly", scenario_file, "--out", out)
+    done = run_cli("fly", scenario_file, "--out", out, cwd=out.parent)
     ran = tmp_path_factory.mktemp("run") / "three"
-    run_done = run_cli("run", scenario_file, "--out", ran)
+    assert run_cli("run", scenario_file, "--out", ran).returncode == 0
     return done, out, json.loads((ran / "report.json").read_text())
 
 
@@ -65,6 +66,7 @@ def test_fly_writes_what_run_writes_and_the_comparison(flown):
     assert flight["real_time_factor"] > 0 and flight["start_s"] > 0
     assert "targets the same as the ideal run's" in done.stdout
     assert (out / "trajectory.npz").is_file() and (out / "fig5a_trajectories.png").is_file()
+    assert sorted(p.name for p in out.parent.iterdir()) == ["three"]  # no MUJOCO_LOG.TXT
 
 
 @needs_crazyflow

@@ -136,8 +136,9 @@ def _print_flight(entry: dict) -> None:
         f"flown on {entry['drone']} ({entry['dynamics']}) at {entry['rate_hz']:g} Hz: targets "
         f"{agree} as the ideal run's"
         + ("" if gap is None else f", selection times within {gap:.3g} s")
-        + f"; max |u|/U_L {ideal['max_speed_ratio']:.3g} (ideal {ideal['ideal_max_speed_ratio']:.3g}),"
-        f" max |du/dt|/A {ideal['max_accel_ratio']:.3g} (ideal {ideal['ideal_max_accel_ratio']:.3g})"
+        + f"; max |u|/U_L {ideal['max_speed_ratio']:.3g} "
+        f"(ideal {ideal['ideal_max_speed_ratio']:.3g}), max |du/dt|/A "
+        f"{ideal['max_accel_ratio']:.3g} (ideal {ideal['ideal_max_accel_ratio']:.3g})"
     )
     console.print(
         f"{entry['real_time_factor']:.3g}x real time ({entry['fly_s']:.3g} s flying, "

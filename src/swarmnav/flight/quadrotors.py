@@ -64,6 +64,10 @@ def _silenced() -> Iterator[None]:
                 os.close(fd)
 
 
+def _ignore(message: str) -> None:
+    """A MuJoCo warning while crazyflow builds its model (about the model file it writes)."""
+
+
 class FlightUnavailable(SwarmnavError):
     """``crazyflow`` cannot be imported (the extra is not installed, or SciPy came first)."""
 
@@ -113,12 +117,17 @@ class Quadrotors:
 
         self._jnp = __import__("jax.numpy", fromlist=["asarray"])
         count = len(start)
+        import mujoco
+
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(_ignore)  # else MuJoCo appends them to ./MUJOCO_LOG.TXT
         with _silenced():
             self.sim = crazyflow.Sim(
                 n_worlds=1, n_drones=count, drone=drone, dynamics=dynamics,
                 control=Control.state, freq=PHYSICS_HZ, state_freq=STATE_HZ,
                 attitude_freq=PHYSICS_HZ, device="cpu",
             )  # fmt: skip
+        mujoco.set_mju_user_warning(previous)
         states = self.sim.data.states
         pos = states.pos.at[0].set(self._jnp.asarray(start))
         self.sim.data = self.sim.data.replace(states=states.replace(pos=pos))
