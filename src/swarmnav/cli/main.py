@@ -77,7 +77,7 @@ def _flies(args: list[str]) -> bool:
     """Whether the command line flies quadrotors: ``fly``, or ``--backend crazyflow``."""
     backend = any(
         a == "--backend=crazyflow" or (a == "--backend" and b == "crazyflow")
-        for a, b in zip(args, [*args[1:], ""], strict=True)
+        for a, b in zip(args, [*args[1:], ""], strict=False)
     )
     return (bool(args) and args[0] == "fly") or backend
 
