@@ -83,11 +83,22 @@ def certificate_holds_moving(
 
 
 @njit(cache=True)
+def certificate_holds(table, pos, parent, exists):
+    """Whether the spanning tree ``parent`` of the agents that ``exists`` (bool per agent)
+    still proves leader semi-connectivity: every existing follower still senses its parent.
+    O(n); for swarms in which any agent may have moved (robots flown in a simulator)."""
+    for i in range(1, pos.shape[0]):
+        if exists[i] and (parent[i] < 0 or not _senses(table, pos, parent[i], i)):
+            return False
+    return True
+
+
+@njit(cache=True)
 def leader_semi_connected_tree(table, pos, visited, queue, parent, exists):
     """:func:`leader_semi_connected_grid` among the agents that ``exists`` (bool per agent;
     the others are not in the graph), also writing the search tree to ``parent`` (int64 per
     agent: the agent each reached follower was reached from; -1 otherwise), a certificate for
-    :func:`certificate_holds_moving`."""
+    :func:`certificate_holds_moving` and :func:`certificate_holds`."""
     parent[:] = -1
     reach_max = 0.0
     count = 0
