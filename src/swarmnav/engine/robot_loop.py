@@ -218,35 +218,39 @@ def select_all(
     A pair (resting follower ``i``, mover ``j``) is tested again only once ``j`` has
     travelled, in the delayed positions any follower senses, the distance (less the noise's
     reach) from its sensed displacement to ``i``'s nearest sphere: ``budget`` is ``(path,
-    pairs, least delay, most delay, floor)``, with ``path`` the ring of each agent's path
-    length (m) up to each step and ``floor`` the least distance (m) to a sphere of a follower
-    beyond the grid's 27 cells. ``pairs`` is ``(partner, due, count, renew)``: for each
+    pairs, least delay, most delay, floor, scratch)``, with ``path`` the ring of each agent's
+    path length (m) up to each step, ``floor`` the least distance (m) to a sphere of a
+    follower beyond the grid's 27 cells and ``scratch`` an int64 array of one per agent.
+    ``pairs`` is ``(partner, due, count, renew)``: for each
     mover, up to :data:`PAIRS` resting followers (those nearest a sphere) and the path length
     of the mover at which each pair is due, and the path length at which every follower in
     the 27 cells (1 / ``inv_cell``, see :func:`sensing_cell`) is tested and the pairs
     renewed."""
     chosen, chosen_tau, _ = best
     seed = sensing[3]
-    path, pairs, least_delay, most_delay, floor = budget
+    path, pairs, least_delay, most_delay, floor, due_movers = budget
     renew = pairs[3]
     ring = path.shape[0]
     for i in range(1, pos.shape[0]):
         chosen[i], chosen_tau[i] = NO_TARGET, math.inf
-    grid_arrays = (np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), 0)
-    built = False
+    renewing = 0  # movers due for renewal, listed in due_movers
     for m in range(len(movers)):
         j = movers[m]
         now = path[max(0, s - least_delay) % ring, j]
-        oldest = path[max(0, s - most_delay) % ring, j]
         if SHORTCUTS and now < renew[j]:
+            oldest = path[max(0, s - most_delay) % ring, j]
             _test_due_pairs(table, sensing, hist, s, tick_steps, tick, target, exists,
                             halted, j, now, oldest, pairs, best)  # fmt: skip
-            continue
-        if not built:
-            grid_arrays = grid.build(pos, _resting_members(target, exists, halted), inv_cell)
-            built = True
-        _renew_pairs(table, sensing, hist, s, tick_steps, tick, pos, j, oldest, floor,
-                     grid_arrays, inv_cell, pairs, best)  # fmt: skip
+        else:
+            due_movers[renewing] = j
+            renewing += 1
+    if renewing > 0:
+        grid_arrays = grid.build(pos, _resting_members(target, exists, halted), inv_cell)
+        for m in range(renewing):
+            j = due_movers[m]
+            oldest = path[max(0, s - most_delay) % ring, j]
+            _renew_pairs(table, sensing, hist, s, tick_steps, tick, pos, j, oldest, floor,
+                         grid_arrays, inv_cell, pairs, best)  # fmt: skip
     noise, dropout = sensing[0], sensing[2]
     near_starts, near_items, thresholds, quiet_tick, sensed_tick, sensed = near
     for i in range(1, pos.shape[0]):
@@ -728,6 +732,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     parent = np.full(n_agents, -1, dtype=np.int64)
     child_start = np.zeros(n_agents + 1, dtype=np.int64)
     child_items = np.zeros(n_agents, dtype=np.int64)
+    due_movers = np.zeros(n_agents, dtype=np.int64)
     tree_valid = False
     movers = _movers(target, exists, halted)
     in_graph = exists[1:].sum()
@@ -756,7 +761,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             if resting > 0 and s >= tick_steps:
                 # a follower beyond the 27 cells is this far from any delayed position of j
                 floor = cell - fastest[0] * max_delay * dt - outer_max - NOISE_REACH * noise_max
-                budget = (path, pairs, least_delay, max_delay, max(0.0, floor))
+                budget = (path, pairs, least_delay, max_delay, max(0.0, floor), due_movers)
                 select_all(
                     table, sensing, hist, s, tick_steps, s // tick_steps, pos, target, exists,
                     halted, inv_cell, near, best, budget, movers,
