@@ -346,3 +346,24 @@ def test_tracker_reuses_an_unchanged_graph_and_warm_starts_a_changed_one(monkeyp
     assert components == 1 == metrics.component_count(graph)
     assert_within_kato_temple(value, graph.toarray())
     assert closest == pytest.approx(brute_min_distance(moved))
+
+
+@pytest.mark.parametrize("spacing_n", [3, 60], ids=["dense", "tracked"])
+def test_a_vanished_agent_leaves_the_graph_and_the_pairs_at_its_time(spacing_n):
+    """Agents on a line 1 m apart (sensing 1.5 m), one more 0.1 m beyond the last and one
+    50 m away; those two vanish at 0.5 s. Before, the closest pair is 0.1 m apart and there
+    are two components; after, 1 m and one."""
+    n_line = spacing_n
+    line = np.array([[float(k), 0.0, 0.0] for k in range(n_line)])
+    extra = line[-1] + [0.1, 0.0, 0.0]
+    far = [[0.0, 50.0, 0.0]]  # a second component while it exists too
+    frame = np.vstack([line, [extra], far])
+    positions = np.stack([frame, frame])
+    rho = np.full(len(frame), 1.5)
+    gone_at = np.full(len(frame), np.inf)
+    gone_at[n_line] = gone_at[n_line + 1] = 0.5
+    targets, t_select = np.full(len(frame), -1), np.full(len(frame), np.nan)
+    times = np.array([0.0, 1.0])
+    out = metrics.frame_metrics(times, positions, rho, targets, t_select, gone_at=gone_at)
+    assert out["min_pair_distance"] == pytest.approx([0.1, 1.0])
+    assert list(out["components"]) == [2.0, 1.0]

@@ -12,6 +12,7 @@ import numpy as np
 from ..frames.metrics import METRIC_NAMES, MetricsTracker, frame_metrics, scheduled
 from ..frames.store import FrameSink, MemoryFrames
 from ..method.guarantees import PER_FOLLOWER
+from ..method.imperfections import vanish_times
 from ..method.parameters import RHO
 from ..method.selection_compiled import NO_TARGET
 from ..results.result import SimulationResult, Violation
@@ -120,7 +121,14 @@ def chunk_metrics(
     if len(chosen):
         rho = scenario.table[:, RHO].copy()
         values = frame_metrics(
-            times[chosen], positions[chosen], rho, state.target, state.t_select, spectrum, tracker
+            times[chosen],
+            positions[chosen],
+            rho,
+            state.target,
+            state.t_select,
+            spectrum,
+            tracker,
+            vanish_times(scenario.imperfections, scenario.n, scenario.dt),
         )
         for name in METRIC_NAMES:
             out[name][chosen] = values[name]

@@ -53,7 +53,7 @@ def robot_arrays(scenario: Scenario, pos: np.ndarray) -> dict[str, np.ndarray]:
     fault_step = np.full(n_agents, -1, dtype=np.int64)
     fault_mode = np.full(n_agents, NO_FAULT, dtype=np.int64)
     for fault in imp.faults:
-        fault_step[fault.follower] = int(np.ceil(fault.time / dt - 1e-9))
+        fault_step[fault.follower] = fault.step(dt)
         fault_mode[fault.follower] = FAULT_MODES[fault.mode]
     ring = int(delay.max()) + imp.tick_steps(dt) + 1
     return {

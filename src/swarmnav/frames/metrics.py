@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..method.imperfections import vanish_times
 from .fiedler import fiedler_pair, principal_start
 from .sensing_graph import mutual_graph
 
@@ -190,6 +191,15 @@ class MetricsTracker:
         self._graph: tuple[np.ndarray, np.ndarray] | None = None
         self._lam = float("nan")
         self._block: np.ndarray | None = None
+        self._restricted: dict[bytes, MetricsTracker] = {}
+
+    def restricted(self, alive: np.ndarray) -> MetricsTracker:
+        """The tracker of the swarm of the agents ``alive`` (bool mask, the leader first),
+        kept from call to call."""
+        key = np.packbits(alive).tobytes() + len(alive).to_bytes(8, "little")
+        if key not in self._restricted:
+            self._restricted[key] = MetricsTracker(self.rho[alive])
+        return self._restricted[key]
 
     def frame(self, positions: np.ndarray, spectrum: bool = True) -> tuple[float, int, float]:
         """``(lambda_2, components, min_pair_distance)`` at ``positions`` (m, (n+1, 3));
@@ -299,6 +309,7 @@ def frame_metrics(
     t_select: np.ndarray,
     spectrum: np.ndarray | None = None,
     tracker: MetricsTracker | None = None,
+    gone_at: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Every metric of :data:`METRIC_NAMES` at every given frame, each of shape (F,).
 
@@ -307,10 +318,12 @@ def frame_metrics(
     ``t_select`` (s) the final ones of the run ((n+1,)): at frame time ``t`` a follower holds
     its target when ``t_select <= t``. ``components`` and ``tree_depth`` are whole numbers
     stored as floats. ``spectrum`` (bool, (F,); default all) says at which frames
-    ``algebraic_connectivity`` is evaluated (NaN at the others). Small swarms (up to
-    :data:`BATCH_MAX_AGENTS` agents) are done for all frames at once with dense arrays; larger
-    ones frame by frame by ``tracker`` (pass the same one for the frames of one run, in order,
-    to reuse each frame's graph and Fiedler vectors in the next).
+    ``algebraic_connectivity`` is evaluated (NaN at the others). ``gone_at`` (s, (n+1,);
+    default never) is when each agent stops existing (a vanished robot): from then on it is
+    not in the graph and not in any pair. Small swarms (up to :data:`BATCH_MAX_AGENTS`
+    agents) are done for all frames at once with dense arrays; larger ones frame by frame by
+    ``tracker`` (pass the same one for the frames of one run, in order, to reuse each frame's
+    graph and Fiedler vectors in the next).
     """
     positions = np.asarray(positions, dtype=float)
     times = np.asarray(times, dtype=float)
@@ -321,23 +334,58 @@ def frame_metrics(
     spectrum = np.ones(len(times), bool) if spectrum is None else np.asarray(spectrum, bool)
     out = {name: np.empty(len(times)) for name in METRIC_NAMES}
     out["tree_depth"][:] = _depth_over_time(times, targets, t_select)
+    tracker = MetricsTracker(rho) if tracker is None else tracker
+    for frames, alive in _alive_spans(times, gone_at):
+        if alive is None:
+            _mutual_metrics(positions[frames], rho, spectrum[frames], tracker, out, frames)
+        else:
+            _mutual_metrics(
+                positions[frames][:, alive], rho[alive], spectrum[frames],
+                tracker.restricted(alive), out, frames,
+            )  # fmt: skip
+    return out
+
+
+def _alive_spans(times: np.ndarray, gone_at: np.ndarray | None):
+    """Runs of consecutive frames in which the same agents exist: ``(frames, alive)`` with
+    ``frames`` an index array and ``alive`` a boolean mask of agents, or ``None`` when every
+    agent exists."""
+    vanishing = np.sort(gone_at[np.isfinite(gone_at)]) if gone_at is not None else []
+    if len(vanishing) == 0:
+        yield np.arange(len(times)), None
+        return
+    gone_count = np.searchsorted(vanishing, times, side="right")
+    for count in np.unique(gone_count):
+        frames = np.flatnonzero(gone_count == count)
+        alive = None if count == 0 else gone_at > times[frames[0]]
+        yield frames, alive
+
+
+def _mutual_metrics(
+    positions: np.ndarray,
+    rho: np.ndarray,
+    spectrum: np.ndarray,
+    tracker: MetricsTracker,
+    out: dict[str, np.ndarray],
+    frames: np.ndarray,
+) -> None:
+    """``algebraic_connectivity``, ``components`` and ``min_pair_distance`` of the frames
+    ``positions`` ((F, N, 3), m) into ``out[name][frames]``."""
     if positions.shape[1] <= BATCH_MAX_AGENTS:
         step = max(1, _BATCH_CELLS // positions.shape[1] ** 2)
-        for begin in range(0, len(times), step):
+        for begin in range(0, len(frames), step):
             chunk = slice(begin, begin + step)
             lam, comp, gap = _dense_batch(positions[chunk], rho)
-            out["algebraic_connectivity"][chunk] = lam
-            out["components"][chunk] = comp
-            out["min_pair_distance"][chunk] = gap
-        out["algebraic_connectivity"][~spectrum] = np.nan
-        return out
-    tracker = MetricsTracker(rho) if tracker is None else tracker
-    for frame in range(len(times)):
-        lam, components, closest = tracker.frame(positions[frame], bool(spectrum[frame]))
+            out["algebraic_connectivity"][frames[chunk]] = lam
+            out["components"][frames[chunk]] = comp
+            out["min_pair_distance"][frames[chunk]] = gap
+        out["algebraic_connectivity"][frames[~spectrum]] = np.nan
+        return
+    for k, frame in enumerate(frames):
+        lam, components, closest = tracker.frame(positions[k], bool(spectrum[k]))
         out["algebraic_connectivity"][frame] = lam
         out["components"][frame] = components
         out["min_pair_distance"][frame] = closest
-    return out
 
 
 BATCH_MAX_AGENTS = 48
@@ -419,10 +467,13 @@ def result_metrics(result: Any, frames: np.ndarray | None = None) -> dict[str, n
     stored = stored_metrics(result)
     if stored is not None:
         return {name: values[chosen] for name, values in stored.items()}
-    rho = np.array([np.inf] + [f.sensing_radius for f in result.scenario.followers])
+    scenario = result.scenario
+    rho = np.array([np.inf] + [f.sensing_radius for f in scenario.followers])
+    gone_at = vanish_times(scenario.imperfections, scenario.n, scenario.dt)
     return frame_metrics(
-        result.times[chosen], result.positions[chosen], rho, result.targets, result.t_select
-    )
+        result.times[chosen], result.positions[chosen], rho, result.targets, result.t_select,
+        gone_at=gone_at,
+    )  # fmt: skip
 
 
 def target_depths(targets: np.ndarray, t_select: np.ndarray) -> np.ndarray:

@@ -59,6 +59,10 @@ class Fault:
     time: float
     mode: str
 
+    def step(self, dt: float) -> int:
+        """The step at which it takes effect: the first at or after ``time``."""
+        return int(np.ceil(self.time / dt - 1e-9))
+
 
 @dataclass(frozen=True, eq=False)
 class Imperfections:
@@ -160,6 +164,16 @@ class Imperfections:
                 for key, values in tables.get("per_follower", {}).items()
             },
         )
+
+
+def vanish_times(imperfections: Imperfections, n: int, dt: float) -> np.ndarray:
+    """When each agent stops existing (s, (n+1,), row 0 the leader): the step time of its
+    ``"vanish"`` fault, inf for every other agent."""
+    gone = np.full(n + 1, np.inf)
+    for fault in imperfections.faults:
+        if fault.mode == "vanish":
+            gone[fault.follower] = fault.step(dt) * dt
+    return gone
 
 
 def steps_of(seconds: np.ndarray | float, dt: float) -> np.ndarray:
