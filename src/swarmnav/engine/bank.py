@@ -3,12 +3,15 @@
 A bank tick is one control tick of the loop of imperfect robots (:mod:`.robot_loop`) with one
 step per tick, on positions that the caller supplies (from its own simulator, or a ground
 station's tracking): they are kept in a ring of past ticks for the sensing delay, every
-resting follower is offered every agent near it (the caller's robots move arbitrarily between
-ticks, so the loop's travel budgets do not apply) through the loop's own crossing test
+resting follower is offered the agents near it through the loop's own crossing test
 (:func:`swarmnav.engine.robot_loop._consider`), and the law or the lost-target behaviour runs
 in the loop's own tick (:data:`swarmnav.engine.robot_loop.tick_serial`). Its commands are
 therefore those of :class:`swarmnav.method.controller.FollowerController`, one per robot, and
 those of the engine at the same control rate.
+
+The caller's robots move as they will between ticks, resting ones too, so every agent may
+cross a sphere: an agent is offered again only once its own path, plus the farthest any
+resting follower has drifted, may have reached the nearest sphere (:data:`BANK_BUDGETS`).
 """
 
 from __future__ import annotations
