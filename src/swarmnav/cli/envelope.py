@@ -21,6 +21,7 @@ from .app import (
     app,
 )
 from .studies import (
+    Backend,
     ResultsFolder,
     RunsDisplay,
     Scheduler,
@@ -64,6 +65,7 @@ def envelope(
     ] = None,
     workers: Workers = None,
     scheduler: Scheduler = None,
+    backend: Backend = "integrator",
     quiet: Quiet = False,
     force: Annotated[
         bool,
@@ -81,7 +83,9 @@ def envelope(
     actuation.time_constant, leader.speed_factor, and the grid sensing.noise x
     leader.speed_factor. Noise and dropout (and the grid) run at the scenario's control.rate,
     or 50 Hz when it sets none. Writes DIR/envelope.json, DIR/held_fraction.png and
-    DIR/noise_speed.png; running the same command again resumes. Exit status 0 when done
+    DIR/noise_speed.png; running the same command again resumes. With --backend crazyflow
+    every run is a flight on simulated quadrotors (actuation.time_constant is not run: the
+    drone is the actuation). Exit status 0 when done
     (the envelope is a measurement: 1 is not used), 2 on bad input (nothing written), 130
     when interrupted (finished runs are kept).
     """
@@ -89,7 +93,8 @@ def envelope(
 
     check_workers(workers)
     chosen = None if only is None else [n.strip() for n in only.split(",") if n.strip()]
-    plan = plan_envelope(scenario, runs, duration, _axis_values(axis or []), chosen)
+    values = _axis_values(axis or [])
+    plan = plan_envelope(scenario, runs, duration, values, chosen, backend)
     show = _Display(enabled=not quiet)
     with resumable("envelope", show, quiet):
         result = run_envelope(plan, out, workers, scheduler, force, progress=show.update)
@@ -157,6 +162,13 @@ def _print_envelope(result: dict[str, Any], plan: Any, out: Path, line: str) -> 
     for path, values in plan.dropped.items():
         shown = ", ".join(f"{v:g}" for v in values)
         print(f"{path}: left out {shown} (the scenario refuses them).")
+    if result["flight"] is not None:
+        flight = result["flight"]
+        print(
+            f"every run flown on crazyflow ({flight['drone']}, {flight['dynamics']}), "
+            f"commanded at {flight['control_rate']}; actuation.time_constant is not an axis "
+            "of a flight."
+        )
     failed = sum(sum(a["failed"]) for a in result["axes"].values())
     if "grid" in result:
         failed += sum(sum(row) for row in result["grid"]["failed"])

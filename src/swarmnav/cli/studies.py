@@ -52,6 +52,15 @@ Scheduler = Annotated[
         help="Dask scheduler address (tcp://HOST:8786): run on that cluster.",
     ),
 ]
+Backend = Annotated[
+    str,
+    typer.Option(
+        "--backend",
+        metavar="NAME",
+        help="What each run runs on: integrator (the robots as the scenario models them) or "
+        "crazyflow (flown on simulated quadrotors, like swarmnav fly; needs swarmnav[flight]).",
+    ),
+]
 """The options of every resumable command that runs many runs."""
 
 SweepArgument = Annotated[
@@ -74,6 +83,7 @@ def sweep(
     retry_failed: Annotated[
         bool, typer.Option("--retry-failed", **FLAG, help="Run the failed runs again.")
     ] = False,
+    backend: Backend = "integrator",
     quiet: Quiet = False,
     max_runs: Annotated[
         int | None,
@@ -91,13 +101,18 @@ def sweep(
     run that fails is recorded with its message and does not stop the sweep; the failed runs
     are listed at the end with their run ids (p003-r1: point 3, repeat 1). Exit status 0
     when every run is recorded and none failed, 1 when some failed, 2 on bad input, 130 when
-    interrupted (finished runs are kept).
+    interrupted (finished runs are kept). With --backend crazyflow every run is a flight
+    (at its control.rate, else 50 Hz); faults, actuation and simulation.dt are refused.
     """
+    from dataclasses import replace
+
+    from ..studies.backend import check_backend
     from ..studies.runner import MAX_RUNS, run_sweep
     from ..studies.sweep import load_sweep_file
 
     check_workers(workers)
-    spec = load_sweep_file(sweep_file)
+    check_backend(backend)
+    spec = replace(load_sweep_file(sweep_file), backend=backend)
     show = _Display(enabled=not quiet)
     with resumable("sweep", show, quiet):
         state = run_sweep(

@@ -34,12 +34,14 @@ from ..method.imperfections import ACTUATION_IDEAL
 from ..method.parameters import RHO
 from ..results.result import SimulationResult
 from ..scenario.scenario import Scenario
-from .quadrotors import PHYSICS_HZ, Quadrotors
+from .quadrotors import DEFAULT_DRONE, DEFAULT_DYNAMICS, PHYSICS_HZ, Quadrotors
 
 LEADER_MODES = ("path", "drone")
 CLEARANCE = 2.0
 """Least height (m) above crazyflow's floor of any agent in the ideal run: the swarm is
 lifted by as much as that needs (the lift is taken off again in everything recorded)."""
+DEFAULT_RATE = 50.0
+"""Hz: the control rate of a flight whose scenario sets no ``[control] rate``."""
 HOVER = 3.0
 """Seconds the drones hover at their start before t = 0 (the rotors spin up, the trim
 settles)."""
@@ -122,6 +124,28 @@ def flight_scenario(scenario: Scenario, rate: float, duration: float | None) -> 
     )
 
 
+def flight_rate(scenario: Scenario) -> float:
+    """The control rate (Hz) ``scenario`` is flown at: its ``[control] rate``, else
+    :data:`DEFAULT_RATE`."""
+    return scenario.imperfections.rate or DEFAULT_RATE
+
+
+def unflyable(scenario: Scenario) -> tuple[str, str] | None:
+    """What of ``scenario`` a flight cannot do, as (field, rule), or None: faults (a drone
+    does not stop or vanish on cue), an actuation model (the drone is the actuation), a
+    control rate above the physics' :data:`~.quadrotors.PHYSICS_HZ`."""
+    imp = scenario.imperfections
+    if imp.faults:
+        return "faults", "a flight does not model [[faults]] (remove them)"
+    if imp.actuation != "ideal":
+        rule = "a flight's actuation is the quadrotor itself (remove [actuation])"
+        return "actuation.model", rule
+    if flight_rate(scenario) > PHYSICS_HZ:
+        rule = f"a flight is commanded at most at its physics rate, {PHYSICS_HZ} Hz"
+        return "control.rate", f"{rule} (got {flight_rate(scenario):g})"
+    return None
+
+
 def ideal_run(flown: Scenario) -> SimulationResult:
     """The ideal robots (single integrators) on the flown scenario: the same rate, sensing
     and duration, commands held between ticks and followed exactly."""
@@ -132,8 +156,8 @@ def ideal_run(flown: Scenario) -> SimulationResult:
 def fly(
     scenario: Scenario,
     rate: float = 50.0,
-    drone: str = "cf21B_500",
-    dynamics: str = "first_principles",
+    drone: str = DEFAULT_DRONE,
+    dynamics: str = DEFAULT_DYNAMICS,
     duration: float | None = None,
     leader: str = "path",
     progress: Callable[[int, int], None] | None = None,

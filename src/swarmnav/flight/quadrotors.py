@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import importlib.util
 import io
 import os
 import sys
@@ -23,6 +24,7 @@ from ..util.errors import SwarmnavError
 
 CRAZYFLOW_VERSION = "0.4.0"
 INSTALL_HINT = "pip install 'swarmnav[flight]'"
+DEFAULT_DRONE, DEFAULT_DYNAMICS = "cf21B_500", "first_principles"
 DRONES = ("cf21B_500", "cf2x_L250", "cf2x_P250", "cf2x_T350", "hb_x500")
 """crazyflow 0.4's airframes (``Drone``)."""
 DYNAMICS = ("first_principles", "so_rpy", "so_rpy_rotor", "so_rpy_rotor_drag")
@@ -72,13 +74,48 @@ class FlightUnavailable(SwarmnavError):
     """``crazyflow`` cannot be imported (the extra is not installed, or SciPy came first)."""
 
 
-def import_crazyflow() -> Any:
-    """The ``crazyflow`` module, or :class:`FlightUnavailable` saying how to get it."""
+def _scipy_problem() -> str | None:
     if "scipy" in sys.modules and os.environ.get("SCIPY_ARRAY_API") != "1":
-        raise FlightUnavailable(
+        return (
             "crazyflow needs the environment variable SCIPY_ARRAY_API=1 set before SciPy is "
             "imported (set it before starting Python, or fly from the swarmnav command line)"
         )
+    return None
+
+
+def check_flight() -> None:
+    """Raise :class:`FlightUnavailable` unless this process can fly: the pinned crazyflow is
+    installed (read from its metadata, not imported: a process that has not flown stays
+    free of JAX's threads, so it may still fork workers) and SciPy, if loaded, was loaded
+    with ``SCIPY_ARRAY_API=1``, which is set here for a SciPy imported later."""
+    problem = _scipy_problem()
+    if problem is not None:
+        raise FlightUnavailable(problem)
+    found = _installed_version()
+    if found != CRAZYFLOW_VERSION:
+        raise FlightUnavailable(
+            f"flying needs the optional extra swarmnav[flight] (crazyflow {CRAZYFLOW_VERSION}, "
+            f"found {found}); install it with: {INSTALL_HINT}"
+        )
+    os.environ["SCIPY_ARRAY_API"] = "1"
+
+
+def _installed_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    if importlib.util.find_spec("crazyflow") is None:
+        return "none importable"
+    try:
+        return version("crazyflow")
+    except PackageNotFoundError:
+        return "no installed distribution"
+
+
+def import_crazyflow() -> Any:
+    """The ``crazyflow`` module, or :class:`FlightUnavailable` saying how to get it."""
+    problem = _scipy_problem()
+    if problem is not None:
+        raise FlightUnavailable(problem)
     os.environ["SCIPY_ARRAY_API"] = "1"
     try:
         with _silenced():

@@ -43,6 +43,7 @@ from ..util.atomic import atomic_path, write_json
 from ..util.errors import ParameterError, ScenarioError, SweepError
 from ..util.lock import Busy, acquire, release
 from ..util.strict import unknown_key
+from .backend import INTEGRATOR, check_backend, check_scenario, flight_settings, not_flown
 from .runner import SweepProgress, run_sweep
 from .store import load_sweep
 from .summary import slug
@@ -93,7 +94,8 @@ class EnvelopePlan:
     ``base_source``), ``runs`` per value, ``duration`` (s), the ``values`` of each axis run,
     the values of the grid's two axes (``grid``, None when it is not run), the control
     ``rate`` (Hz) of the per-tick axes and whether it is :data:`DEFAULT_RATE`
-    (``default_rate``), and the default values the scenario refuses (``dropped``, by axis)."""
+    (``default_rate``), the default values the scenario refuses (``dropped``, by axis), and
+    what every run runs on (``backend``, see :mod:`.backend`)."""
 
     scenario: str
     base: dict[str, Any]
@@ -105,6 +107,7 @@ class EnvelopePlan:
     values: dict[str, list[float]] = field(default_factory=dict)
     grid: dict[str, list[float]] | None = None
     dropped: dict[str, list[float]] = field(default_factory=dict)
+    backend: str = INTEGRATOR
 
     @property
     def seed(self) -> int:
@@ -140,7 +143,8 @@ class EnvelopePlan:
             "set": self.fixed(name),
             "axes": values,
         }
-        return Sweep(sweep_from_dict(data, self.scenario), self.base, self.base_source)
+        spec = sweep_from_dict(data, self.scenario)
+        return Sweep(spec, self.base, self.base_source, self.backend)
 
     def sweeps(self) -> dict[str, Sweep]:
         """Every sweep of the envelope, by name."""
@@ -164,6 +168,7 @@ class EnvelopePlan:
                     "values": self.values,
                     "grid": self.grid,
                     "control_rate": self.rate,
+                    "backend": self.backend,
                 },
                 allow_nan=False,
             )
@@ -176,6 +181,7 @@ def plan_envelope(
     duration: float | None = None,
     values: dict[str, Sequence[float]] | None = None,
     only: Sequence[str] | None = None,
+    backend: str = INTEGRATOR,
 ) -> EnvelopePlan:
     """Check the inputs of an envelope and choose what it runs.
 
@@ -184,17 +190,22 @@ def plan_envelope(
     ``values``: the values of some axes, replacing :data:`AXES`' defaults (each must be a
     value the scenario accepts). ``only``: the axes (and :data:`GRID`) to run; default all.
     Default values the scenario refuses (a control rate above ``1 / dt``, say) are left out
-    and listed in ``dropped``. Raises :class:`ScenarioError` or :class:`ParameterError`.
+    and listed in ``dropped``. ``backend``: what every run runs on; on ``crazyflow`` the
+    axes a flight cannot vary (:func:`~.backend.not_flown`: actuation.time_constant) are
+    left out of the default axes and refused when named. Raises :class:`ScenarioError` or
+    :class:`ParameterError`.
     """
+    check_backend(backend)
     if runs < 1:
         raise ParameterError("--runs", f"must be at least 1 (got {runs})")
     if duration is not None and not (math.isfinite(duration) and duration > 0.0):
         raise ParameterError("--duration", f"must be a number of seconds > 0 (got {duration})")
-    given = {name: _checked_values(name, v) for name, v in (values or {}).items()}
-    chosen = _chosen(only)
+    given = {name: _checked_values(name, v, backend) for name, v in (values or {}).items()}
+    chosen = _chosen(only, backend)
     name = str(Path(scenario).resolve()) if Path(scenario).is_file() else str(scenario)
     base, source = scenario_dict(name)
     sc = scenario_from_dict(base, source)
+    check_scenario(sc, backend, source)
     if duration is not None:
         _check_duration(base, source, duration)
     rate = sc.imperfections.rate
@@ -206,6 +217,7 @@ def plan_envelope(
         duration=float(duration if duration is not None else sc.duration),
         rate=DEFAULT_RATE if rate is None else rate,
         default_rate=rate is None,
+        backend=backend,
     )
     kept, dropped = {}, {}
     for path in AXES:
@@ -232,21 +244,25 @@ def _check_duration(base: dict[str, Any], source: str, duration: float) -> None:
         raise ParameterError(f"--duration {duration:g}", error.rule) from None
 
 
-def _chosen(only: Sequence[str] | None) -> list[str]:
+def _chosen(only: Sequence[str] | None, backend: str) -> list[str]:
     names = [*AXES, GRID]
     if only is None:
-        return names
+        return [n for n in names if backend == INTEGRATOR or not_flown(n) is None]
     for name in only:
         if name not in names:
             raise ParameterError(f"--only {name}", unknown_key(name, names))
+        if backend != INTEGRATOR and not_flown(name) is not None:
+            raise ParameterError(f"--only {name}", not_flown(name))
     return list(only)
 
 
-def _checked_values(name: str, values: Sequence[float]) -> list[float]:
+def _checked_values(name: str, values: Sequence[float], backend: str) -> list[float]:
     """``values`` of axis ``name`` as ascending floats; ParameterError naming the axis."""
     where = f"--axis {name}"
     if name not in AXES:
         raise ParameterError(where, unknown_key(name, list(AXES)))
+    if backend != INTEGRATOR and not_flown(name) is not None:
+        raise ParameterError(where, not_flown(name))
     numbers = [float(v) for v in values]
     if not numbers:
         raise ParameterError(where, "give at least one value")
@@ -416,6 +432,8 @@ def _folder_problem(out: Path, plan: EnvelopePlan) -> str:
     except (ValueError, UnicodeDecodeError):
         return f"has a damaged {PLAN}"
     new = plan.as_dict()
+    if isinstance(old, dict):
+        old.setdefault("backend", INTEGRATOR)  # envelopes begun before there were backends
     if old == new:
         return ""
     differ = [k for k in new if not isinstance(old, dict) or old.get(k) != new[k]]
@@ -438,6 +456,8 @@ def build_envelope(plan: EnvelopePlan, tables: dict[str, Any]) -> dict[str, Any]
         "seeds": plan.seeds(),
         "control_rate": plan.rate,
         "control_rate_is_default": plan.default_rate,
+        "backend": plan.backend,
+        "flight": flight_settings(plan.backend),
         "held": "finished, and every guarantee held over the run (swarmnav run exits 0)",
         "interval": "95 % Wilson score interval of the held fraction",
         "dropped": plan.dropped,

@@ -11,17 +11,27 @@ closest pair of agents, leader included, over the recorded frames); ``extent_mea
 the followers' centroid, averaged over the frames, its maximum, and at the last frame);
 ``sim_time_s`` (s, time in :func:`swarmnav.simulate`). Scalar entries of a report ``metrics``
 table, when there is one, become ``metrics.NAME`` columns.
+
+A flown run (``--backend crazyflow``) has its figures from the true state of the drones, and
+:data:`FLIGHT_DTYPES`' columns from the comparison with the ideal robots at the same rate:
+``flight.targets_agree``, ``flight.max_t_select_difference_s`` (s),
+``flight.ideal_held``, ``flight.ideal_speed_max_ratio``,
+``flight.ideal_acceleration_max_ratio``, ``flight.rate_hz``, ``flight.start_s`` (s starting
+the simulator) and ``flight.real_time_factor``.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..frames.metrics import min_pair_distance
 from ..results.result import SimulationResult
+
+if TYPE_CHECKING:
+    from ..flight.fly import Flight
 
 RATIOS = ("distance", "speed", "acceleration")
 FIGURE_DTYPES: dict[str, str] = {
@@ -46,6 +56,17 @@ FIGURE_DTYPES: dict[str, str] = {
     "extent_max": "float64",
     "extent_final": "float64",
     "sim_time_s": "float64",
+}
+
+FLIGHT_DTYPES: dict[str, str] = {
+    "flight.targets_agree": "boolean",
+    "flight.max_t_select_difference_s": "float64",
+    "flight.ideal_held": "boolean",
+    "flight.ideal_speed_max_ratio": "float64",
+    "flight.ideal_acceleration_max_ratio": "float64",
+    "flight.rate_hz": "float64",
+    "flight.start_s": "float64",
+    "flight.real_time_factor": "float64",
 }
 
 
@@ -113,3 +134,19 @@ def closest_pair(result: SimulationResult) -> float:
         return float(np.min(evaluated))
     gaps = [min_pair_distance(frame) for frame in np.asarray(result.positions)]
     return float(np.nanmin(gaps)) if gaps and not np.isnan(gaps).all() else math.nan
+
+
+def flight_row(flight: Flight) -> dict[str, Any]:
+    """The :data:`FLIGHT_DTYPES` columns of a flown run."""
+    ideal = result_row(flight.ideal)
+    compared = flight.comparison
+    return {
+        "flight.targets_agree": compared["targets_agree"],
+        "flight.max_t_select_difference_s": _float(compared["max_t_select_difference_s"]),
+        "flight.ideal_held": ideal["held"],
+        "flight.ideal_speed_max_ratio": ideal["speed_max_ratio"],
+        "flight.ideal_acceleration_max_ratio": ideal["acceleration_max_ratio"],
+        "flight.rate_hz": flight.settings["rate_hz"],
+        "flight.start_s": flight.start_s,
+        "flight.real_time_factor": flight.result.scenario.duration / flight.fly_s,
+    }

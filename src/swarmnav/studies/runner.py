@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import sys
 import threading
 import time
 from collections import deque
@@ -25,7 +26,9 @@ from typing import Any
 
 import numba
 
+from ..flight.quadrotors import check_flight
 from ..util.errors import SweepError
+from .backend import INTEGRATOR, worker_problem
 from .store import SweepStore, manifest_of
 from .sweep import RunSpec, Sweep, load_sweep_file
 from .worker import FAILED, cores, init_worker, is_failed, run_batch
@@ -82,8 +85,9 @@ def run_sweep(
     """Run every run of ``sweep`` (a :class:`Sweep` or a sweep file) not yet in ``out``.
 
     Before anything is written: the number of runs is checked against ``max_runs`` (None:
-    no limit), every value of the sweep against the scenario rules
-    (:meth:`Sweep.check_values`), and the scheduler is reached.
+    no limit), every value of the sweep against the scenario rules and its backend
+    (:meth:`Sweep.check_values`), the scheduler is reached, and on a backend that flies,
+    this process and every Dask worker are checked to be able to.
 
     ``workers``: local processes (default: every core; 1 runs in this process).
     ``scheduler``: a Dask scheduler address or ``distributed.Client`` (``workers`` is then
@@ -101,7 +105,11 @@ def run_sweep(
             f"than the limit of {max_runs} (raise it with --max-runs)",
         )
     sweep.check_values()
+    if sweep.backend != INTEGRATOR:
+        check_flight()
     cluster = _DaskPool(scheduler) if scheduler is not None else None  # reached before writing
+    if cluster is not None and sweep.backend != INTEGRATOR:
+        cluster.check_workers(scheduler)
     with SweepStore(out, manifest_of(sweep)) as store:
         recorded = store.done_ids(retry_failed)
         todo = [run for run in sweep.runs() if run.run_id not in recorded]
@@ -206,11 +214,13 @@ def _pool(workers: int | None, scheduler: Any, private_fds: list[int]) -> Any:
 
 
 def start_method() -> str:
-    """``fork`` where it is safe (this process runs no other thread, Python's or Numba's):
-    workers then start in milliseconds with everything imported; else ``forkserver`` (workers
-    fork from a server that has imported swarmnav), or ``spawn`` where neither exists."""
+    """``fork`` where it is safe (this process runs no other thread, Python's, Numba's or
+    JAX's, which a flight in this process starts): workers then start in milliseconds with
+    everything imported; else ``forkserver`` (workers fork from a server that has imported
+    swarmnav), or ``spawn`` where neither exists."""
     methods = multiprocessing.get_all_start_methods()
-    if "fork" in methods and threading.active_count() == 1 and not _numba_threads():
+    alone = threading.active_count() == 1 and not _numba_threads() and "jax" not in sys.modules
+    if "fork" in methods and alone:
         return "fork"
     return "forkserver" if "forkserver" in methods else "spawn"
 
@@ -321,6 +331,16 @@ class _DaskPool:
         self.slots = max(2, 2 * sum(self.client.nthreads().values()))
         self._sweep: Any = None
         self._futures: list[Any] = []
+
+    def check_workers(self, scheduler: Any) -> None:
+        """Every worker can fly (:func:`~.backend.worker_problem`), else SweepError."""
+        problems = self.client.run(worker_problem)
+        for address, problem in sorted(problems.items()):
+            if problem is not None:
+                hint = "start the workers with SCIPY_ARRAY_API=1 and swarmnav[flight]"
+                where = f"--scheduler {scheduler}: worker {address}"
+                self.close()
+                raise SweepError(where, f"cannot fly: {problem} ({hint})")
 
     def submit(self, sweep: Sweep, runs: list[RunSpec]) -> Any:
         if self._sweep is None:

@@ -24,7 +24,8 @@ import pandas as pd
 from ..util.atomic import atomic_path
 from ..util.errors import SweepError
 from ..util.lock import Busy, acquire
-from .rows import FIGURE_DTYPES
+from .backend import INTEGRATOR, flight_settings
+from .rows import FIGURE_DTYPES, FLIGHT_DTYPES
 from .sweep import Sweep
 
 MANIFEST, RESULTS, LOCK = "sweep.json", "runs", ".lock"
@@ -36,7 +37,13 @@ with format 1 is not resumed (its ids would not match); load_sweep still reads i
 IDENTITY_DTYPES = {"run_id": "string", "point": "int64", "repeat": "int64", "seed": "int64"}
 STATUS_DTYPES = {"status": "string", "error": "string"}
 TIMING_DTYPES = {"run_time_s": "float64", "worker": "string"}
-TIMING_COLUMNS = ("sim_time_s", "run_time_s", "worker")
+TIMING_COLUMNS = (
+    "sim_time_s",
+    "run_time_s",
+    "worker",
+    "flight.start_s",
+    "flight.real_time_factor",
+)
 """Columns that differ between two runs of the same sweep (everything else is identical)."""
 _PART = re.compile(r"^part-(\d+)\.parquet$")
 
@@ -56,6 +63,8 @@ def manifest_of(sweep: Sweep) -> dict[str, Any]:
             "random": list(spec.random),
             "json_parameters": _json_parameters(sweep),
             "runs": spec.points * spec.repeats,
+            "backend": sweep.backend,
+            "flight": flight_settings(sweep.backend),
         }
     )
 
@@ -126,6 +135,12 @@ class SweepStore:
                     str(self.folder),
                     "holds the results of a different sweep (its sweep.json differs); "
                     "choose another --out",
+                )
+            backend = old.get("backend", INTEGRATOR)  # older folders: the integrator's
+            if backend != self.manifest.get("backend", INTEGRATOR):
+                raise SweepError(
+                    str(self.folder),
+                    f"holds the runs of this sweep on --backend {backend}; choose another --out",
                 )
             return
         if part_files(self.parts):
@@ -207,6 +222,9 @@ def _typed(frame: pd.DataFrame) -> pd.DataFrame:
     dtypes = {**IDENTITY_DTYPES, **STATUS_DTYPES, **FIGURE_DTYPES, **TIMING_DTYPES}
     for name, dtype in dtypes.items():
         frame[name] = frame[name].astype(dtype) if name in frame else pd.Series(dtype=dtype)
+    for name, dtype in FLIGHT_DTYPES.items():  # flown runs only
+        if name in frame:
+            frame[name] = frame[name].astype(dtype)
     return frame
 
 

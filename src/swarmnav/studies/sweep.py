@@ -32,6 +32,7 @@ from ..scenario.generators import place_followers, random_follower_tables, rando
 from ..scenario.scenario import Scenario, scenario_dict, scenario_from_dict
 from ..util.errors import ParameterError, PlacementError, ScenarioError
 from ..util.strict import validation_error
+from .backend import INTEGRATOR, check_backend, check_scenario, not_flown
 from .sweep_file import (
     GENERATORS,
     SPEED_FACTOR,
@@ -67,11 +68,13 @@ class RunSeeds:
 @dataclass(frozen=True)
 class Sweep:
     """A checked sweep file and its base scenario (``base``: the dict a scenario file parses
-    to, ``base_source``: its file or built-in name)."""
+    to, ``base_source``: its file or built-in name), and what its runs run on (``backend``,
+    one of :data:`~.backend.BACKENDS`)."""
 
     spec: SweepSpec
     base: dict[str, Any]
     base_source: str
+    backend: str = INTEGRATOR
 
     def runs(self) -> list[RunSpec]:
         """Every run, point by point (the last axis fastest), repeats innermost."""
@@ -143,7 +146,10 @@ class Sweep:
         """Check, before any run, that the first run (``[set]`` and every axis at its first
         value), every value of every axis (the others at their first) and both ends of every
         ``[random]`` range give valid scenarios; raises :class:`ScenarioError` naming the
-        table, the path and the value. A run can still fail for a combination of values."""
+        table, the path and the value. A run can still fail for a combination of values.
+        On a backend other than the integrator, the base scenario, every path and every
+        value checked must be one it can run too."""
+        self._check_backend()
         first = {path: values[0] for path, values in self.spec.axes.items()}
         where = "set" if not first else "the first run ([set], every axis at its first value)"
         self._check(where, first, "")
@@ -157,10 +163,25 @@ class Sweep:
     def _check(self, where: str, params: dict[str, Any], what: str) -> None:
         run = RunSpec("", 0, 0, params)
         try:
-            self.scenario(run, drawn={})
+            check_scenario(self.scenario(run, drawn={}), self.backend, self.spec.source)
         except ScenarioError as error:
             inner = f"{error.field}: {error.rule}" if error.field else error.rule
             raise ScenarioError(self.spec.source, where, what + inner) from None
+
+    def _check_backend(self) -> None:
+        """The base scenario and the paths of the sweep, on a backend other than the
+        integrator."""
+        check_backend(self.backend)
+        if self.backend == INTEGRATOR:
+            return
+        base = scenario_from_dict(self.base, self.base_source)
+        check_scenario(base, self.backend, self.base_source)
+        tables = {"set": self.spec.fixed, "axes": self.spec.axes, "random": self.spec.random}
+        for table, paths in tables.items():
+            for path in paths:
+                rule = not_flown(path)
+                if rule is not None:
+                    raise ScenarioError(self.spec.source, f'{table}."{path}"', rule)
 
     @cached_property
     def _base_bytes(self) -> bytes:

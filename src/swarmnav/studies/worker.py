@@ -20,9 +20,11 @@ import numba
 import numpy as np
 
 from ..engine.driver import simulate
+from ..results.result import SimulationResult
 from ..scenario.scenario import Scenario
 from ..util.errors import SwarmnavError
-from .rows import result_row
+from .backend import INTEGRATOR, check_scenario
+from .rows import flight_row, result_row
 from .sweep import RunSeeds, RunSpec, Sweep
 
 DONE, FAILED = "done", "failed"
@@ -62,7 +64,8 @@ class _PointCache:
 
 
 def run_one(sweep: Sweep, run: RunSpec, cache: _PointCache | None = None) -> dict[str, Any]:
-    """Build, simulate and report one run; see :mod:`swarmnav.studies.rows` for the figures.
+    """Build, run (on the sweep's backend) and report one run; see
+    :mod:`swarmnav.studies.rows` for the figures.
 
     The row also holds ``run_id``, ``point``, ``repeat``, ``seed`` (the simulation seed), the
     run's parameters by path, ``status``, ``error``, ``run_time_s`` (s, build + simulate +
@@ -85,14 +88,27 @@ def run_one(sweep: Sweep, run: RunSpec, cache: _PointCache | None = None) -> dic
         else:
             scenario = sweep.scenario(run, seeds, drawn)
         row["seed"] = scenario.seed
-        result = simulate(scenario)
+        result, backend_columns = execute(scenario, sweep.backend)
         row.update(result_row(result))
+        row.update(backend_columns)
         row["status"], row["error"] = _status(result.positions)
     except Exception as error:  # a failed run is recorded, whatever failed
         row["status"], row["error"] = FAILED, _message(error)
     row["run_time_s"] = time.perf_counter() - started
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     return row
+
+
+def execute(scenario: Scenario, backend: str) -> tuple[SimulationResult, dict[str, Any]]:
+    """Run ``scenario`` on ``backend``: the result and the row's backend columns (none for
+    the integrator, :func:`~.rows.flight_row` for a flight)."""
+    if backend == INTEGRATOR:
+        return simulate(scenario), {}
+    from ..flight.fly import flight_rate, fly
+
+    check_scenario(scenario, backend, scenario.source)
+    flight = fly(scenario, flight_rate(scenario))
+    return flight.result, flight_row(flight)
 
 
 def _status(positions: np.ndarray) -> tuple[str, str | None]:
