@@ -16,6 +16,7 @@ import io
 import os
 import sys
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -101,14 +102,21 @@ def check_flight() -> None:
 
 
 def _installed_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
+    """The version of the crazyflow that ``import crazyflow`` would load, or why there is
+    none: it must be the installed distribution's own (not a folder that shadows it)."""
+    from importlib.metadata import PackageNotFoundError, distribution
 
-    if importlib.util.find_spec("crazyflow") is None:
+    spec = importlib.util.find_spec("crazyflow")
+    if spec is None or spec.origin is None:
         return "none importable"
     try:
-        return version("crazyflow")
+        dist = distribution("crazyflow")
     except PackageNotFoundError:
-        return "no installed distribution"
+        return f"{spec.origin}, from no installed distribution"
+    own = Path(str(dist.locate_file("crazyflow/__init__.py"))).resolve()
+    if Path(spec.origin).resolve() != own:
+        return f"{spec.origin} ahead of the installed {dist.version}"
+    return dist.version
 
 
 def import_crazyflow() -> Any:
