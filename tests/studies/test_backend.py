@@ -175,3 +175,36 @@ def test_a_sweep_on_crazyflow_without_the_extra_says_how_to_install_it(folder, t
     assert "pip install 'swarmnav[flight]'" in done.stderr
     assert len(done.stderr.splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+def _forget_scipy_array_api() -> None:
+    """In a worker: as if its SciPy had been imported without SCIPY_ARRAY_API=1."""
+    import scipy  # noqa: F401
+
+    os.environ.pop("SCIPY_ARRAY_API", None)
+
+
+@needs_crazyflow
+def test_dask_workers_fly_and_one_that_cannot_is_refused(folder, sweeps, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster, distributed.Client(cluster) as client:  # fmt: skip
+        # a fresh worker has not loaded SciPy: the sweep sets SCIPY_ARRAY_API=1 there first
+        address = cluster.scheduler_address
+        args = ("sweep", "sweep.toml", "--backend", "crazyflow", "--scheduler", address)
+        flown = run_cli(*args, "--out", tmp_path / "flown", cwd=folder)
+        client.run(_forget_scipy_array_api)
+        refused = run_cli(*args, "--out", tmp_path / "refused", cwd=folder)
+    assert flown.returncode == 0, flown.stderr
+    frame, local = load_sweep(tmp_path / "flown"), load_sweep(folder / "crazyflow")
+    assert frame["flight.targets_agree"].all()
+    assert frame["speed_max_ratio"].iloc[0] == pytest.approx(local["speed_max_ratio"].iloc[0])
+    assert refused.returncode == 2
+    assert f"--scheduler {address}: worker tcp://127.0.0.1:" in refused.stderr
+    assert "cannot fly: crazyflow needs the environment variable SCIPY_ARRAY_API=1" in (
+        refused.stderr
+    )
+    assert len(refused.stderr.splitlines()) == 1
+    assert not (tmp_path / "refused").exists()
