@@ -87,7 +87,7 @@ def run_sweep(
     Before anything is written: the number of runs is checked against ``max_runs`` (None:
     no limit), every value of the sweep against the scenario rules and its backend
     (:meth:`Sweep.check_values`), the scheduler is reached, and on a backend that flies,
-    this process and every Dask worker are checked to be able to.
+    this process (for local workers) or every Dask worker is checked to be able to.
 
     ``workers``: local processes (default: every core; 1 runs in this process).
     ``scheduler``: a Dask scheduler address or ``distributed.Client`` (``workers`` is then
@@ -105,11 +105,11 @@ def run_sweep(
             f"than the limit of {max_runs} (raise it with --max-runs)",
         )
     sweep.check_values()
-    if sweep.backend != INTEGRATOR:
-        check_flight()
+    if sweep.backend != INTEGRATOR and scheduler is None:
+        check_flight()  # here, before the local workers start from this process
     cluster = _DaskPool(scheduler) if scheduler is not None else None  # reached before writing
     if cluster is not None and sweep.backend != INTEGRATOR:
-        cluster.check_workers(scheduler)
+        cluster.check_can_fly(scheduler)
     with SweepStore(out, manifest_of(sweep)) as store:
         recorded = store.done_ids(retry_failed)
         todo = [run for run in sweep.runs() if run.run_id not in recorded]
@@ -332,7 +332,7 @@ class _DaskPool:
         self._sweep: Any = None
         self._futures: list[Any] = []
 
-    def check_workers(self, scheduler: Any) -> None:
+    def check_can_fly(self, scheduler: Any) -> None:
         """Every worker can fly (:func:`~.backend.worker_problem`), else SweepError."""
         problems = self.client.run(worker_problem)
         for address, problem in sorted(problems.items()):
