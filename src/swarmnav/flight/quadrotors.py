@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import importlib.util
 import io
 import os
 import sys
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,6 +25,7 @@ from ..util.errors import SwarmnavError
 
 CRAZYFLOW_VERSION = "0.4.0"
 INSTALL_HINT = "pip install 'swarmnav[flight]'"
+DEFAULT_DRONE, DEFAULT_DYNAMICS = "cf21B_500", "first_principles"
 DRONES = ("cf21B_500", "cf2x_L250", "cf2x_P250", "cf2x_T350", "hb_x500")
 """crazyflow 0.4's airframes (``Drone``)."""
 DYNAMICS = ("first_principles", "so_rpy", "so_rpy_rotor", "so_rpy_rotor_drag")
@@ -72,13 +75,55 @@ class FlightUnavailable(SwarmnavError):
     """``crazyflow`` cannot be imported (the extra is not installed, or SciPy came first)."""
 
 
-def import_crazyflow() -> Any:
-    """The ``crazyflow`` module, or :class:`FlightUnavailable` saying how to get it."""
+def _scipy_problem() -> str | None:
     if "scipy" in sys.modules and os.environ.get("SCIPY_ARRAY_API") != "1":
-        raise FlightUnavailable(
+        return (
             "crazyflow needs the environment variable SCIPY_ARRAY_API=1 set before SciPy is "
             "imported (set it before starting Python, or fly from the swarmnav command line)"
         )
+    return None
+
+
+def check_flight() -> None:
+    """Raise :class:`FlightUnavailable` unless this process can fly: the pinned crazyflow is
+    installed (read from its metadata, not imported: a process that has not flown stays
+    free of JAX's threads, so it may still fork workers) and SciPy, if loaded, was loaded
+    with ``SCIPY_ARRAY_API=1``, which is set here for a SciPy imported later."""
+    problem = _scipy_problem()
+    if problem is not None:
+        raise FlightUnavailable(problem)
+    found = _installed_version()
+    if found != CRAZYFLOW_VERSION:
+        raise FlightUnavailable(
+            f"flying needs the optional extra swarmnav[flight] (crazyflow {CRAZYFLOW_VERSION}, "
+            f"found {found}); install it with: {INSTALL_HINT}"
+        )
+    os.environ["SCIPY_ARRAY_API"] = "1"
+
+
+def _installed_version() -> str:
+    """The version of the crazyflow that ``import crazyflow`` would load, or why there is
+    none: it must be the installed distribution's own (not a folder that shadows it)."""
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    spec = importlib.util.find_spec("crazyflow")
+    if spec is None or spec.origin is None:
+        return "none importable"
+    try:
+        dist = distribution("crazyflow")
+    except PackageNotFoundError:
+        return f"{spec.origin}, from no installed distribution"
+    own = Path(str(dist.locate_file("crazyflow/__init__.py"))).resolve()
+    if Path(spec.origin).resolve() != own:
+        return f"{spec.origin} ahead of the installed {dist.version}"
+    return dist.version
+
+
+def import_crazyflow() -> Any:
+    """The ``crazyflow`` module, or :class:`FlightUnavailable` saying how to get it."""
+    problem = _scipy_problem()
+    if problem is not None:
+        raise FlightUnavailable(problem)
     os.environ["SCIPY_ARRAY_API"] = "1"
     try:
         with _silenced():
