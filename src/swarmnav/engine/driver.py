@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numba
 import numpy as np
@@ -17,7 +18,7 @@ from ..method.selection_compiled import NO_TARGET
 from ..results.result import SimulationResult, Violation
 from ..scenario.scenario import Scenario
 from ..util.interrupts import raise_if_interrupted
-from . import loop
+from . import avoidance, loop
 from .robots import RobotState, advance_robots
 from .state import EngineState, loop_settings
 from .storage import frames_between
@@ -54,13 +55,15 @@ def simulate(
     ``frames_to`` receives the recorded frames chunk by chunk (default: kept in memory; see
     :class:`swarmnav.frames.store.HDF5Frames` to stream them to disk).
     ``robot_loop`` runs the loop of imperfect robots (:mod:`swarmnav.engine.robot_loop`),
-    by default when the scenario models any imperfection.
+    by default when the scenario models any imperfection or has ``[avoidance]``.
     """
     started = time.perf_counter()
     table = scenario.table
     # In coordinates relative to the leader's start, so that translation changes nothing
     origin = np.asarray(scenario.positions[0], dtype=float).copy()
-    imperfect = not scenario.imperfections.ideal if robot_loop is None else robot_loop
+    imperfect = robot_loop
+    if robot_loop is None:
+        imperfect = not scenario.imperfections.ideal or scenario.avoidance is not None
     start = scenario.positions - origin
     state = RobotState.for_scenario(scenario, start) if imperfect else EngineState.initial(start)
     if targets is not None:
@@ -192,6 +195,13 @@ def _frame_buffers(count: int, n_agents: int) -> tuple[np.ndarray, ...]:
     )
 
 
+def _collisions(scenario: Scenario, state: EngineState) -> dict[str, Violation | None]:
+    robot = getattr(state, "robot", None)
+    if scenario.avoidance is None or robot is None:
+        return {}
+    return {"collision_free": collision_violation(robot["avoid_run"])}
+
+
 def first_violations(state: EngineState) -> dict[str, Violation | None]:
     """The earliest violation of each guarantee over all followers (lowest number on ties)."""
     violations: dict[str, Violation | None] = {}
@@ -211,6 +221,32 @@ def first_violations(state: EngineState) -> dict[str, Violation | None]:
     return violations
 
 
+def _avoidance_fields(scenario: Scenario, state: EngineState) -> dict[str, Any]:
+    """The safety filter's monitors (:mod:`.avoidance`) as result fields; none without
+    ``[avoidance]``."""
+    robot = getattr(state, "robot", None)
+    if scenario.avoidance is None or robot is None:
+        return {}
+    columns = [avoidance.ACTIVE_TIME, avoidance.MAX_CHANGE, avoidance.FIRST_ACTIVE]
+    columns += [avoidance.BAND_LEFT, avoidance.BAND_LEFT_TIME]
+    return {
+        "avoidance_followers": robot["avoid_followers"][:, columns].copy(),
+        "avoidance_run": robot["avoid_run"].copy(),
+        "avoidance_obstacles": robot["avoid_obstacles"].copy(),
+    }
+
+
+def collision_violation(run: np.ndarray) -> Violation | None:
+    """The first contact closer than D of the run monitors ``run``, or None."""
+    if math.isinf(run[avoidance.FIRST_TIME]):
+        return None
+    return Violation(
+        float(run[avoidance.FIRST_TIME]),
+        int(run[avoidance.FIRST_AGENT]),
+        float(run[avoidance.FIRST_VALUE]),
+    )
+
+
 def assemble_result(
     scenario: Scenario, state: EngineState, frames: dict[str, np.ndarray], wall: float
 ) -> SimulationResult:
@@ -222,6 +258,7 @@ def assemble_result(
     if robot is not None:
         speed2, accel2 = robot["max_cmd_speed2"], robot["max_cmd_accel2"]
     return SimulationResult(
+        **_avoidance_fields(scenario, state),
         scenario=scenario,
         **{**frames, "times": np.asarray(frames["times"])},
         targets=state.target.copy(),
@@ -230,7 +267,7 @@ def assemble_result(
         min_distance=np.where(has_target, state.min_r, np.nan),
         max_speed_ratio=np.sqrt(state.max_speed2),
         max_accel_ratio=np.sqrt(state.max_accel2),
-        violations=first_violations(state),
+        violations=first_violations(state) | _collisions(scenario, state),
         max_command_speed_ratio=np.sqrt(speed2),
         max_command_accel_ratio=np.sqrt(accel2),
         lost_target_time=np.zeros(len(has_target)) if robot is None else robot["lost_time"].copy(),

@@ -51,6 +51,18 @@ from ..method.parameters import INNER, MIN, OUTER, RHO, A
 from ..method.selection_compiled import NO_TARGET, TIE_TOLERANCE, crossing_fraction, tie_key
 from ..method.sensing_noise import is_quiet, missed, noisy, quiet_threshold
 from ..util import grid
+from . import avoidance
+from .avoidance import (
+    ACTIVE,
+    ACTIVE_TIME,
+    FIRST_ACTIVE,
+    MAX_CHANGE,
+    REACH,
+    WAS_ACTIVE,
+    existing_agents,
+    moving_followers,
+)
+from .avoidance import DISTANCE as DISTANCE_AT
 from .loop import GAP_SAFETY, compiled_variant, record_parallel, record_serial
 
 LIMIT2 = LIMIT * LIMIT
@@ -471,9 +483,19 @@ def _tick(
     max_cmd_accel2,
     chosen,
     chosen_tau,
+    avoid_on,
+    moving,
+    cells,
+    avoid_params,
+    obstacles,
+    rows,
+    follower_mon,
+    flags,
 ):
-    """Control tick at step ``s``: selection, the law or the lost-target behaviour, and the
-    command monitors, for every follower. ``sensing`` is ``(noise per agent, delay per agent
+    """Control tick at step ``s``: selection, the law or the lost-target behaviour, the
+    safety filter when ``avoid_on`` (:func:`swarmnav.engine.avoidance.filter_follower`, its
+    monitors into ``follower_mon`` and ``flags``), and the command monitors, for every
+    follower. ``sensing`` is ``(noise per agent, delay per agent
     in steps, dropout, seed)``, ``control`` ``(tick_steps, dt, bound, lost_mode,
     lost_timeout)``. Arrays that are written come one by one, not in a tuple (see
     :func:`swarmnav.engine.loop._follower_step`). Returns how many selected a target."""
@@ -482,6 +504,7 @@ def _tick(
     tick = s // tick_steps
     period = tick_steps * dt
     inv_bound2 = 1.0 / (bound * bound)
+    current = hist[s % h_len]
     selected = 0
     for i in prange(1, hist.shape[1]):
         if not exists[i] or halted[i]:
@@ -510,6 +533,19 @@ def _tick(
             if seen:
                 vx, vy, vz, new_u_prime, _, _ = law_row(table, i, dx, dy, dz, u_prime[i])
                 u_prime[i] = new_u_prime
+            if avoid_on:
+                wx, wy, wz, on = filter_follower(
+                    table, sensing, hist, s, tick, tick_steps, dt, i, vx, vy, vz, current,
+                    exists, moving, cells, avoid_params, obstacles, rows[i],
+                )  # fmt: skip
+                flags[i, WAS_ACTIVE] = flags[i, ACTIVE]
+                flags[i, ACTIVE] = on
+                if on:
+                    change = math.sqrt((wx - vx) ** 2 + (wy - vy) ** 2 + (wz - vz) ** 2)
+                    follower_mon[i, MAX_CHANGE] = max(follower_mon[i, MAX_CHANGE], change)
+                    follower_mon[i, ACTIVE_TIME] += period
+                    follower_mon[i, FIRST_ACTIVE] = min(follower_mon[i, FIRST_ACTIVE], t)
+                    vx, vy, vz = wx, wy, wz
         ax, ay, az = vx - cmd[i, 0], vy - cmd[i, 1], vz - cmd[i, 2]
         cmd[i, 0], cmd[i, 1], cmd[i, 2] = vx, vy, vz
         max_cmd_speed2[i] = max(max_cmd_speed2[i], (vx * vx + vy * vy + vz * vz) * inv_bound2)
@@ -687,9 +723,13 @@ def _resting(target, exists, halted):
     return count
 
 
-def _advance(table, robot, leader, settings, frames, monitors, first_time, first_value):
+def _advance(table, robot, leader, settings, frames, monitors, first_time, first_value, avoid):
     """Run steps ``step_begin <= s < step_end``; returns ``(frames written, first time the
     swarm was found not leader semi-connected, or inf)``.
+
+    ``avoid`` is ``(on, params, obstacles, rows, follower_mon, flags, run_mon, obstacle_mon,
+    moving)`` (:mod:`.avoidance`): when on, a grid of the agents is built at every step, the
+    filter runs at every tick and the separation monitors at every step.
 
     ``robot`` holds the state and the imperfections (see
     :func:`swarmnav.engine.robots.robot_arrays`); ``settings`` is ``(bound, dt, seed,
@@ -703,6 +743,8 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     (bound, dt, seed, step_begin, step_end, total_steps, record_every, tick_steps, dropout,
      lost_mode, lost_timeout, model) = settings  # fmt: skip
     max_cmd_speed2, max_cmd_accel2 = max_cmd
+    (avoid_on, avoid_params, obstacles, rows, follower_mon, flags, run_mon, obstacle_mon,
+     moving) = avoid  # fmt: skip
     max_r_ratio, min_r, max_speed2, max_accel2, window_accel2 = monitors
     rec_time, rec_pos, rec_vel, rec_r, rec_theta, rec_accel = frames
     n_agents = pos.shape[0]
@@ -740,6 +782,9 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         np.full(n_agents, math.inf),
         np.zeros(n_agents, dtype=np.uint64),
     )
+    members = existing_agents(exists)
+    g_starts, g_items, g_mask = grid.build(pos, members[:0], 1.0)
+    cells = (g_starts, g_items, g_mask, 1.0)
     for s in range(step_begin, step_end):
         t = s * dt
         hist[s % h_len] = pos
@@ -750,6 +795,15 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             resting = _resting(target, exists, halted)
             movers = _movers(target, exists, halted)
             in_graph = exists[1:].sum()
+            members = existing_agents(exists)
+        if avoid_on:  # what any follower may sense within the filter's reach is in 27 cells
+            sensed_reach = min(rho_max, avoid_params[REACH])
+            avoid_cell = sensing_cell(
+                sensed_reach, fastest[0], max_delay + tick_steps + 1, dt, noise_max
+            )
+            inv_avoid = 1.0 / max(avoid_cell, avoid_params[DISTANCE_AT])
+            g_starts, g_items, g_mask = grid.build(pos, members, inv_avoid)
+            cells = (g_starts, g_items, g_mask, inv_avoid)
         if s % tick_steps == 0:
             cell = sensing_cell(rho_max, fastest[0], max_delay + tick_steps + 1, dt, noise_max)
             inv_cell = 1.0 / cell
@@ -761,10 +815,13 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
                     table, sensing, hist, s, tick_steps, s // tick_steps, pos, target, exists,
                     halted, inv_cell, near, best, budget, movers,
                 )  # fmt: skip
+            if avoid_on:
+                moving_followers(target, exists, halted, moving)
             selected = tick(
                 table, sensing, control, hist, s, t, target, t_select, u_prime, halted,
                 exists, last_d, last_own, lost_since, lost_time, cmd, max_cmd_speed2,
-                max_cmd_accel2, best[0], best[1],
+                max_cmd_accel2, best[0], best[1], avoid_on, moving, cells, avoid_params,
+                obstacles, rows, follower_mon, flags,
             )  # fmt: skip
             if selected > 0:
                 resting -= selected
@@ -774,12 +831,17 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         new_pos[0, 0] = pos[0, 0] + dt * lx
         new_pos[0, 1] = pos[0, 1] + dt * ly
         new_pos[0, 2] = pos[0, 2] + dt * lz
+        if avoid_on:
+            separation(
+                table, pos, exists, target, t, cells, avoid_params, obstacles, follower_mon,
+                flags, run_mon, obstacle_mon,
+            )  # fmt: skip
         loose = move(
             table, model, lag, pos, new_pos, vel, acc, cmd, exists, halted,
             target, s, t, dt, tick_steps, bound, max_r_ratio, min_r, max_speed2, max_accel2,
             window_accel2, first_time, first_value,
         )  # fmt: skip
-        if resting > 0:  # only selection needs it, and no follower rests again
+        if resting > 0 or avoid_on:  # selection and the filter's grid need it
             fastest[0] = _fastest(vel, movers, fastest[0])
         searched = loose > 0 and disconnected_at == math.inf
         if searched and not (
@@ -804,6 +866,9 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     return written, disconnected_at
 
 
+filter_follower = compiled_variant(
+    avoidance.filter_follower, parallel=False, inline="always", detects=_detects
+)
 tick_serial = compiled_variant(_tick, parallel=False, inline="always")
 tick_parallel = compiled_variant(_tick, parallel=True)
 move_serial = compiled_variant(_move, parallel=False, inline="always")
@@ -813,8 +878,14 @@ tick = tick_serial
 move = move_serial
 record = record_serial
 
+separation = avoidance.separation_serial
 advance_serial = compiled_variant(
-    _advance, parallel=False, tick=tick_serial, move=move_serial, record=record_serial
+    _advance,
+    parallel=False,
+    tick=tick_serial,
+    move=move_serial,
+    record=record_serial,
+    separation=avoidance.separation_serial,
 )
 advance_parallel = compiled_variant(
     _advance,
@@ -823,6 +894,7 @@ advance_parallel = compiled_variant(
     tick=tick_parallel,
     move=move_parallel,
     record=record_parallel,
+    separation=avoidance.separation_parallel,
 )
 """The time loop of imperfect robots with the serial or the threaded kernels."""
 _crossing_exhaustive = compiled_variant(

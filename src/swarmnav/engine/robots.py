@@ -13,8 +13,9 @@ from ..method.imperfections import (
     NO_FAULT,
     steps_of,
 )
+from ..method.avoidance_compiled import CONSTRAINTS
 from ..scenario.scenario import Scenario
-from . import robot_loop
+from . import avoidance, robot_loop
 from .state import EngineState, loop_settings
 
 
@@ -81,6 +82,35 @@ def robot_arrays(scenario: Scenario, pos: np.ndarray) -> dict[str, np.ndarray]:
         "due": np.zeros((n_agents, robot_loop.PAIRS)),
         "pair_count": np.zeros(n_agents, dtype=np.int64),
         "renew": np.zeros(n_agents),
+        **avoidance_arrays(scenario, n_agents),
+    }
+
+
+def avoidance_arrays(scenario: Scenario, n_agents: int) -> dict[str, np.ndarray]:
+    """The safety filter's settings, work space and monitors (:mod:`.avoidance`); of no
+    size but the settings when the scenario has no ``[avoidance]``."""
+    spec = scenario.avoidance
+    on = spec is not None
+    rows = spec.rows() if spec is not None else np.zeros((0, 11))
+    follower_mon = np.zeros((n_agents, len(avoidance.FOLLOWER_COLUMNS)))
+    follower_mon[:, [avoidance.FIRST_ACTIVE, avoidance.BAND_LEFT_TIME]] = np.inf
+    params = np.zeros(4)
+    if spec is not None:
+        bound = scenario.leader_speed_bound
+        params[:] = (spec.distance, spec.gamma, spec.distance + 2 * bound * spec.horizon, bound)
+    obstacle_mon = np.zeros((len(rows), 2))
+    obstacle_mon[:, 0] = np.inf
+    obstacle_mon[:, 1] = np.inf
+    return {
+        "avoid_on": np.bool_(on),
+        "avoid_params": params,
+        "obstacles": rows,
+        "constraint_rows": np.zeros((n_agents if on else 1, CONSTRAINTS, 7)),
+        "avoid_followers": follower_mon,
+        "avoid_flags": np.zeros((n_agents, len(avoidance.FLAG_COLUMNS)), dtype=np.bool_),
+        "avoid_run": avoidance.initial_run_monitors(),
+        "avoid_obstacles": obstacle_mon,
+        "moving": np.zeros(n_agents, dtype=np.bool_),
     }
 
 
@@ -153,6 +183,17 @@ def advance_robots(
         state.monitors,
         state.first_time,
         state.first_value,
+        (
+            bool(robot["avoid_on"]),
+            robot["avoid_params"],
+            robot["obstacles"],
+            robot["constraint_rows"],
+            robot["avoid_followers"],
+            robot["avoid_flags"],
+            robot["avoid_run"],
+            robot["avoid_obstacles"],
+            robot["moving"],
+        ),
     )
     state.disconnected_at = min(state.disconnected_at, disconnected_at)
     return written

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ..method.avoidance import SHAPE_KEYS, Avoidance, Obstacle
 from ..method.guarantees import LIMIT
 from ..method.imperfections import (
     MAX_DELAY_STEPS,
@@ -28,6 +29,7 @@ from ..method.leader import LeaderPath, from_segments, from_waypoints
 from ..method.margins import robust_leader_speed
 from ..method.parameters import (
     Follower,
+    RHO,
     U,
     parameter_table,
     table_accel_sup,
@@ -97,6 +99,8 @@ class Scenario:
     ``[actuation]``, ``[[faults]]``)."""
     leader_margin: float | None = None
     """``leader.margin`` (m) when it set the leader's speed (:func:`_leader_speed`)."""
+    avoidance: Avoidance | None = None
+    """``[avoidance]`` and ``[[obstacles]]`` (None: no safety filter, the paper's law)."""
 
     @property
     def n(self) -> int:
@@ -198,8 +202,9 @@ class Scenario:
     @property
     def guarantees_apply(self) -> bool:
         """Whether the theorems prove the guarantees for this run: the scenario is within
-        them and its robots are ideal (with imperfections a run measures, it does not prove)."""
-        return not self.unsafe and self.imperfections.ideal
+        them and its robots are ideal (with imperfections a run measures, it does not prove),
+        with no safety filter changing their commands (docs/avoidance.md)."""
+        return not self.unsafe and self.imperfections.ideal and self.avoidance is None
 
     def with_changes(self, **changes: Any) -> Scenario:
         """A copy with some fields replaced (not re-validated)."""
@@ -317,6 +322,7 @@ def scenario_from_dict(
         ),
         leader_margin=spec.leader.margin,
     )
+    scenario = scenario.with_changes(avoidance=_avoidance(spec, scenario, source))
     scenario.__dict__["table"] = table  # the cached property, already computed
     reasons = scenario.unsafe_reasons
     if reasons and check_placement and not allow_unsafe:
@@ -499,6 +505,61 @@ def _imperfections(
             f"must be > 0 (got {constants[number - 1]:g})",
         )
     return imperfections
+
+
+def _avoidance(spec: ScenarioFile, sc: Scenario, source: str) -> Avoidance | None:
+    """``[avoidance]`` and ``[[obstacles]]``, checked against the swarm and the control period:
+    every follower senses farther than D (it must sense a neighbour before they are too close),
+    and the horizon is at least the control period (``gamma * period <= 1`` keeps a gap
+    positive from tick to tick)."""
+    table = spec.avoidance
+    if table is None:
+        if spec.obstacles:
+            raise ScenarioError(
+                source, "obstacles", "need an [avoidance] table with a distance to be avoided"
+            )
+        return None
+    radii = sc.table[1:, RHO]
+    if table.distance >= radii.min():
+        number = int(np.argmin(radii)) + 1
+        raise ScenarioError(
+            source,
+            "avoidance.distance",
+            f"must be below every follower's sensing_radius (follower {number}: "
+            f"{radii.min():g} m <= {table.distance:g} m): a follower must sense a neighbour "
+            "before it is too close",
+        )
+    period = sc.imperfections.tick_steps(sc.dt) * sc.dt
+    if table.horizon < period * (1.0 - 1e-9):
+        raise ScenarioError(
+            source,
+            "avoidance.horizon",
+            f"must be at least the control period {period:g} s (got {table.horizon:g} s)",
+        )
+    obstacles = tuple(_obstacle(number, o, source) for number, o in enumerate(spec.obstacles, 1))
+    return Avoidance(table.distance, table.horizon, obstacles)
+
+
+def _obstacle(number: int, table: Any, source: str) -> Obstacle:
+    """One ``[[obstacles]]`` table, its vectors checked: a direction not zero, a box not
+    empty."""
+    values = {key: table_value for key in SHAPE_KEYS[table.shape]
+              if (table_value := getattr(table, key)) is not None}  # fmt: skip
+    for key in ("normal", "axis"):
+        if key in values and not any(values[key]):
+            raise ScenarioError(source, f"obstacles[{number}].{key}", "must not be zero")
+    if table.shape == "box":
+        for axis, low, high in zip("xyz", values["min"], values["max"], strict=True):
+            if not low < high:
+                raise ScenarioError(
+                    source,
+                    f"obstacles[{number}]",
+                    f"min must be below max in every coordinate ({axis}: {low:g} >= {high:g})",
+                )
+    return Obstacle(
+        table.shape,
+        {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()},
+    )
 
 
 def _own(

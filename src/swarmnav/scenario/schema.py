@@ -10,6 +10,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, create_model, model_validator
 
+from ..method.avoidance import DEFAULT_HORIZON, SHAPE_KEYS, SHAPES
 from ..method.imperfections import (
     ACTUATION_MODELS,
     FAULT_MODES,
@@ -141,6 +142,51 @@ class FaultTable(Strict):
     mode: Literal[tuple(FAULT_MODES)]  # type: ignore[valid-type]
 
 
+class AvoidanceTable(Strict):
+    distance: PositiveFloat
+    horizon: PositiveFloat = DEFAULT_HORIZON
+
+
+Length = Annotated[float, Field(gt=0.0, le=MAX_COORDINATE)]
+
+
+class ObstacleTable(Strict):
+    """One ``[[obstacles]]`` table: a shape and exactly the keys it takes (:data:`SHAPE_KEYS`)."""
+
+    shape: Literal[tuple(SHAPES)]  # type: ignore[valid-type]
+    point: Vector3 | None = None
+    normal: Vector3 | None = None
+    center: Vector3 | None = None
+    radius: Length | None = None
+    min: Vector3 | None = None
+    max: Vector3 | None = None
+    base: Vector3 | None = None
+    axis: Vector3 | None = None
+    height: Length | None = None
+
+    @model_validator(mode="after")
+    def _keys_of_its_shape(self) -> ObstacleTable:
+        wanted = SHAPE_KEYS[self.shape]
+        given = [key for key in SHAPE_KEYS_ALL if getattr(self, key) is not None]
+        missing = [key for key in wanted if key not in given]
+        if missing:
+            raise ValueError(
+                f"a {self.shape} needs {_listed(wanted)} (missing {_listed(missing)})"
+            )
+        extra = [key for key in given if key not in wanted]
+        if extra:
+            raise ValueError(f"a {self.shape} takes {_listed(wanted)}, not {_listed(extra)}")
+        return self
+
+
+SHAPE_KEYS_ALL = ("point", "normal", "center", "radius", "min", "max", "base", "axis", "height")
+
+
+def _listed(keys: tuple[str, ...] | list[str]) -> str:
+    quoted = [f"'{key}'" for key in keys]
+    return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " and " + quoted[-1]
+
+
 class ScenarioFile(Strict):
     simulation: SimulationTable
     leader: LeaderTable
@@ -150,6 +196,8 @@ class ScenarioFile(Strict):
     control: ControlTable = Field(default_factory=ControlTable)
     actuation: ActuationTable = Field(default_factory=ActuationTable)
     faults: list[FaultTable] = Field(default_factory=list)
+    avoidance: AvoidanceTable | None = None
+    obstacles: list[ObstacleTable] = Field(default_factory=list)
     allow_unsafe: bool = False
     name: str | None = None
     description: str | None = None

@@ -1,0 +1,281 @@
+"""The safety filter and the separation monitors in the loop of imperfect robots.
+
+:func:`filter_follower` gathers, for one follower at a control tick, the constraints of what
+it senses (agents on the grid of the step, and obstacles within its sensing radius) and
+filters its command (:func:`swarmnav.method.avoidance_compiled.safe_command`).
+:func:`separation` monitors every step, on the same grid, the smallest distance between any
+two agents and from every agent to every obstacle, the contacts (closer than D), the first
+one, and the followers the filter holds outside their band.
+
+Per-follower monitors are the columns of ``follower_mon`` (:data:`FOLLOWER_COLUMNS`), flags
+the columns of ``flags`` (:data:`FLAG_COLUMNS`), the run's the entries of ``run_mon``
+(:data:`RUN_ENTRIES`), and per obstacle ``(least distance, time)`` rows of ``obstacle_mon``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..method.avoidance_compiled import add_constraint, obstacle_distance, safe_command
+from ..method.guarantees import LIMIT, VIOLATION_TOLERANCE
+from ..method.parameters import MIN, RHO
+from ..method.selection_compiled import NO_TARGET
+from ..method.sensing_noise import noisy
+from ..util import grid
+from .loop import compiled_variant
+
+FOLLOWER_COLUMNS = (
+    "filter_active_time",
+    "max_filter_change",
+    "first_filter_time",
+    "band_left",
+    "band_left_time",
+    "nearest",
+)
+"""Per agent: seconds the filter changed the command, the largest change (m/s), the first
+time it did (s, inf never), the most the follower was held out of its band (m) and when
+first (s), and (scratch) the distance to the nearest agent this step (m)."""
+ACTIVE_TIME, MAX_CHANGE, FIRST_ACTIVE, BAND_LEFT, BAND_LEFT_TIME, NEAREST = range(6)
+FLAG_COLUMNS = ("active", "was_active", "overriding", "touching_agent", "touching_obstacle")
+"""Per agent: whether the filter changed the command at the last tick, at the tick before,
+whether the follower is held out of its band, in contact with an agent, with an obstacle."""
+ACTIVE, WAS_ACTIVE, OVERRIDING, TOUCHING_AGENT, TOUCHING_OBSTACLE = range(5)
+RUN_ENTRIES = (
+    "min_pair_distance",
+    "min_pair_time",
+    "first_collision_time",
+    "first_collision_agent",
+    "first_collision_other",
+    "first_collision_distance",
+    "agent_contacts",
+    "obstacle_contacts",
+)
+"""The run's monitors: least distance between two agents (m) and when (s); the first contact
+closer than D (time s, agent, the other agent or ``-(k + 1)`` for obstacle ``k``, distance
+m; inf time if none); how many times an agent came into contact with another agent, with an
+obstacle."""
+(MIN_PAIR, MIN_PAIR_TIME, FIRST_TIME, FIRST_AGENT, FIRST_OTHER, FIRST_VALUE, AGENT_CONTACTS,
+ OBSTACLE_CONTACTS) = range(8)  # fmt: skip
+DISTANCE, GAMMA, REACH, SPEED = range(4)
+"""Entries of ``params``: D (m), gamma (1/s), the reach beyond which no sensed agent can
+constrain a command (m, ``D + 2 U horizon``), the speed bound U of the filter (m/s)."""
+
+
+def initial_run_monitors() -> np.ndarray:
+    run = np.zeros(len(RUN_ENTRIES))
+    run[[MIN_PAIR, MIN_PAIR_TIME, FIRST_TIME]] = np.inf
+    run[[FIRST_AGENT, FIRST_OTHER]] = -1
+    return run
+
+
+@njit(cache=True, inline="always")
+def _sensed_at(sensing, hist, s, i, j, tick):
+    """The displacement of ``j`` that ``i`` sensed at tick ``tick`` (step ``s``)."""
+    delay = sensing[1][i]
+    row = max(0, s - delay) % hist.shape[0]
+    dx = hist[row, j, 0] - hist[row, i, 0]
+    dy = hist[row, j, 1] - hist[row, i, 1]
+    dz = hist[row, j, 2] - hist[row, i, 2]
+    return noisy(sensing[3], tick, i, j, dx, dy, dz, sensing[0][i])
+
+
+@njit(cache=True, inline="always")
+def _own_velocity(hist, s, tick_steps, dt, i):
+    """Follower ``i``'s own velocity (m/s) over the last tick (its odometry)."""
+    h_len = hist.shape[0]
+    now, before = s % h_len, max(0, s - tick_steps) % h_len
+    inv = 1.0 / (tick_steps * dt)
+    return (
+        (hist[now, i, 0] - hist[before, i, 0]) * inv,
+        (hist[now, i, 1] - hist[before, i, 1]) * inv,
+        (hist[now, i, 2] - hist[before, i, 2]) * inv,
+    )
+
+
+@njit(cache=True, inline="always")
+def _sensed_velocity(sensing, hist, s, tick, tick_steps, dt, i, j, ox, oy, oz):
+    """Agent ``j``'s velocity (m/s) as follower ``i`` senses it: the change of the sensed
+    displacement over the last tick, over the tick, plus ``i``'s own velocity ``o``."""
+    if tick < 1:
+        return 0.0, 0.0, 0.0
+    d1x, d1y, d1z = _sensed_at(sensing, hist, s, i, j, tick)
+    d0x, d0y, d0z = _sensed_at(sensing, hist, s - tick_steps, i, j, tick - 1)
+    inv = 1.0 / (tick_steps * dt)
+    return (d1x - d0x) * inv + ox, (d1y - d0y) * inv + oy, (d1z - d0z) * inv + oz
+
+
+def filter_follower(
+    table, sensing, hist, s, tick, tick_steps, dt, i, ux, uy, uz, pos, exists, moving,
+    cells, params, obstacles, rows,
+):  # fmt: skip
+    """Follower ``i``'s command ``u`` (m/s) filtered at tick ``tick`` (step ``s``): returns
+    ``(vx, vy, vz, active)``. ``detects`` is the engine's detection rule (bound by
+    :mod:`.robot_loop`, which compiles this with its kernels); ``cells`` the grid of the step ``(starts, items, mask, inv_cell)``; ``moving`` marks the
+    followers that were moving at the tick's start (they take their half)."""
+    starts, items, mask, inv_cell = cells
+    distance, gamma, reach = params[DISTANCE], params[GAMMA], params[REACH]
+    count = 0
+    ox, oy, oz = _own_velocity(hist, s, tick_steps, dt, i)
+    cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+    for q in range(27):
+        b = grid.neighbour_bucket(cx, cy, cz, q, mask)
+        for k in range(starts[b], starts[b + 1]):
+            j = items[k]
+            if j == i:
+                continue
+            seen, dx, dy, dz = detects(table, sensing, hist, s, i, j, tick, exists)
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if not seen or r >= reach or r <= 0.0:
+                continue
+            ax, ay, az = -dx / r, -dy / r, -dz / r
+            gap = r - distance
+            if j == 0 or moving[j]:
+                vx, vy, vz = _sensed_velocity(sensing, hist, s, tick, tick_steps, dt, i, j,
+                                              ox, oy, oz)  # fmt: skip
+                if j == 0:
+                    bound = -gamma * gap + ax * vx + ay * vy + az * vz
+                else:  # the half of the slack at the last tick's velocities
+                    bound = 0.5 * (-gamma * gap + ax * (vx + ox) + ay * (vy + oy) + az * (vz + oz))
+            else:
+                bound = -gamma * gap
+            count = add_constraint(rows, count, ax, ay, az, bound)
+    rho = table[i, RHO]
+    for k in range(obstacles.shape[0]):
+        signed, nx, ny, nz = obstacle_distance(obstacles[k], pos[i, 0], pos[i, 1], pos[i, 2])
+        if signed > rho or signed >= reach:
+            continue  # not sensed, or too far to constrain any command
+        count = add_constraint(rows, count, nx, ny, nz, -gamma * (signed - distance))
+    return safe_command(ux, uy, uz, rows, count, params[SPEED])
+
+
+def _nearest(pos, exists, cells, follower_mon):
+    """Per existing agent, the distance (m) to the nearest other one found in the 27 cells
+    around it (inf if none), into column :data:`NEAREST`."""
+    starts, items, mask, inv_cell = cells
+    for i in prange(pos.shape[0]):
+        nearest = math.inf
+        if exists[i]:
+            cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+            for q in range(27):
+                b = grid.neighbour_bucket(cx, cy, cz, q, mask)
+                for k in range(starts[b], starts[b + 1]):
+                    j = items[k]
+                    if j != i:
+                        d2 = (
+                            (pos[j, 0] - pos[i, 0]) ** 2
+                            + (pos[j, 1] - pos[i, 1]) ** 2
+                            + (pos[j, 2] - pos[i, 2]) ** 2
+                        )
+                        nearest = min(nearest, math.sqrt(d2))
+        follower_mon[i, NEAREST] = nearest
+
+
+@njit(cache=True)
+def _nearest_other(pos, exists, cells, i, nearest):
+    """The lowest-numbered agent at distance ``nearest`` from agent ``i`` (for the report)."""
+    starts, items, mask, inv_cell = cells
+    found = -1
+    cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+    for q in range(27):
+        b = grid.neighbour_bucket(cx, cy, cz, q, mask)
+        for k in range(starts[b], starts[b + 1]):
+            j = items[k]
+            d = math.sqrt(
+                (pos[j, 0] - pos[i, 0]) ** 2
+                + (pos[j, 1] - pos[i, 1]) ** 2
+                + (pos[j, 2] - pos[i, 2]) ** 2
+            )
+            if j != i and exists[j] and d == nearest and (found < 0 or j < found):
+                found = j
+    return found
+
+
+def _separation(
+    table, pos, exists, target, t, cells, params, obstacles, follower_mon, flags, run_mon,
+    obstacle_mon,
+):  # fmt: skip
+    """The monitors of step ``t`` (s) on the true positions ``pos``: nearest agents
+    (:func:`_nearest`, threaded in the threaded loop), then, in agent order, the least
+    distances, contacts closer than D (relative tolerance
+    :data:`swarmnav.method.guarantees.VIOLATION_TOLERANCE`), the first, and how far each
+    follower whose filter is active is out of its band ``[rho''', rho]``."""
+    nearest_all(pos, exists, cells, follower_mon)
+    touch = params[DISTANCE] * (1.0 - VIOLATION_TOLERANCE)
+    for i in range(pos.shape[0]):
+        if not exists[i]:
+            continue
+        nearest = follower_mon[i, NEAREST]
+        if nearest < run_mon[MIN_PAIR]:
+            run_mon[MIN_PAIR], run_mon[MIN_PAIR_TIME] = nearest, t
+        touching = nearest < touch
+        if touching and not flags[i, TOUCHING_AGENT]:
+            run_mon[AGENT_CONTACTS] += 1
+        if touching and run_mon[FIRST_TIME] == math.inf:
+            other = _nearest_other(pos, exists, cells, i, nearest)
+            run_mon[FIRST_TIME], run_mon[FIRST_AGENT] = t, i
+            run_mon[FIRST_OTHER], run_mon[FIRST_VALUE] = other, nearest
+        flags[i, TOUCHING_AGENT] = touching
+        inside = False
+        for k in range(obstacles.shape[0]):
+            signed, _, _, _ = obstacle_distance(obstacles[k], pos[i, 0], pos[i, 1], pos[i, 2])
+            if signed < obstacle_mon[k, 0]:
+                obstacle_mon[k, 0], obstacle_mon[k, 1] = signed, t
+            if signed < touch and not inside:
+                inside = True
+                if run_mon[FIRST_TIME] == math.inf:
+                    run_mon[FIRST_TIME], run_mon[FIRST_AGENT] = t, i
+                    run_mon[FIRST_OTHER], run_mon[FIRST_VALUE] = -(k + 1), signed
+        if inside and not flags[i, TOUCHING_OBSTACLE]:
+            run_mon[OBSTACLE_CONTACTS] += 1
+        flags[i, TOUCHING_OBSTACLE] = inside
+        if i > 0:
+            _band(table, pos, exists, target, t, i, follower_mon, flags)
+
+
+@njit(cache=True, inline="always")
+def _band(table, pos, exists, target, t, i, follower_mon, flags):
+    """How far (m) follower ``i`` is out of its band while its filter holds it there: from
+    a step it is out with its filter active at the last tick or the one before (a command
+    filtered at one tick moves it out by the next) until it is back in."""
+    j = target[i]
+    if j == NO_TARGET or not exists[j]:
+        return
+    r = math.sqrt(
+        (pos[j, 0] - pos[i, 0]) ** 2 + (pos[j, 1] - pos[i, 1]) ** 2 + (pos[j, 2] - pos[i, 2]) ** 2
+    )
+    out = max(r - table[i, RHO] * LIMIT, table[i, MIN] * (1.0 - VIOLATION_TOLERANCE) - r)
+    if out <= 0.0:
+        flags[i, OVERRIDING] = False
+        return
+    if (flags[i, ACTIVE] or flags[i, WAS_ACTIVE]) and not flags[i, OVERRIDING]:
+        flags[i, OVERRIDING] = True
+        follower_mon[i, BAND_LEFT_TIME] = min(follower_mon[i, BAND_LEFT_TIME], t)
+    if flags[i, OVERRIDING]:
+        excess = max(r - table[i, RHO], table[i, MIN] - r)
+        follower_mon[i, BAND_LEFT] = max(follower_mon[i, BAND_LEFT], excess)
+
+
+@njit(cache=True)
+def existing_agents(exists):
+    """The indices of the agents that exist."""
+    return np.flatnonzero(exists)
+
+
+@njit(cache=True)
+def moving_followers(target, exists, halted, moving):
+    """Mark in ``moving`` the existing, working followers with a target."""
+    for i in range(len(target)):
+        moving[i] = i > 0 and exists[i] and not halted[i] and target[i] != NO_TARGET
+
+
+nearest_serial = compiled_variant(_nearest, parallel=False, inline="always")
+nearest_parallel = compiled_variant(_nearest, parallel=True)
+nearest_all = nearest_serial
+separation_serial = compiled_variant(_separation, parallel=False, nearest_all=nearest_serial)
+separation_parallel = compiled_variant(
+    _separation, parallel=False, suffix="threaded", nearest_all=nearest_parallel
+)
+"""The monitors with the serial or the threaded search for nearest agents."""

@@ -1,0 +1,119 @@
+"""Avoidance: the distance no two agents may come within, and the obstacles of the space.
+
+A scenario's ``[avoidance]`` table (``distance`` D in m, ``horizon`` in s) turns on a safety
+filter on every follower (:mod:`.avoidance_compiled`, docs/avoidance.md): the paper's command
+where it keeps every sensed agent and obstacle at least D away, the nearest command that does
+otherwise. ``[[obstacles]]`` are convex solids: a half-space ``plane`` (the side opposite its
+``normal``), a ``sphere``, an axis-aligned ``box`` and a finite solid ``cylinder``. Off by
+default: with no ``[avoidance]`` table nothing of this runs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+SHAPES = {"plane": 0, "sphere": 1, "box": 2, "cylinder": 3}
+"""Obstacle shapes and their codes in the rows of :func:`obstacle_rows`."""
+SHAPE_KEYS = {
+    "plane": ("point", "normal"),
+    "sphere": ("center", "radius"),
+    "box": ("min", "max"),
+    "cylinder": ("base", "axis", "radius", "height"),
+}
+"""The keys each shape takes, all required."""
+OBSTACLE_COLUMNS = 11
+"""Columns of an obstacle row: the shape's code, then its numbers (see :func:`obstacle_row`)."""
+DEFAULT_HORIZON = 0.25
+"""s: how far ahead a follower looks by default (the barrier's rate is ``1 / horizon``)."""
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """One obstacle: ``shape`` (a key of :data:`SHAPES`) and its values by key (m; vectors
+    as 3-tuples, ``normal`` and ``axis`` of any non-zero length)."""
+
+    shape: str
+    values: dict[str, Any]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"shape": self.shape, **{k: _plain(v) for k, v in self.values.items()}}
+
+
+@dataclass(frozen=True)
+class Avoidance:
+    """``distance`` (m, D): no two agents, and no agent and obstacle, closer than this;
+    ``horizon`` (s): the barrier's rate is ``gamma = 1 / horizon``; ``obstacles``."""
+
+    distance: float
+    horizon: float = DEFAULT_HORIZON
+    obstacles: tuple[Obstacle, ...] = field(default_factory=tuple)
+
+    @property
+    def gamma(self) -> float:
+        """The barrier's rate (1/s): the gap ``|d| - D`` shrinks at most as ``exp(-gamma t)``."""
+        return 1.0 / self.horizon
+
+    def as_dict(self) -> dict[str, Any]:
+        """As the tables of a scenario file (``report.json`` and run folders)."""
+        return {
+            "distance": self.distance,
+            "horizon": self.horizon,
+            "obstacles": [o.as_dict() for o in self.obstacles],
+        }
+
+    @classmethod
+    def from_dict(cls, tables: dict[str, Any]) -> Avoidance:
+        """The inverse of :meth:`as_dict`."""
+        obstacles = tuple(
+            Obstacle(o["shape"], {k: _tupled(v) for k, v in o.items() if k != "shape"})
+            for o in tables["obstacles"]
+        )
+        return cls(float(tables["distance"]), float(tables["horizon"]), obstacles)
+
+    def rows(self) -> np.ndarray:
+        """The obstacles as rows for the compiled kernels, shape (k, :data:`OBSTACLE_COLUMNS`)."""
+        return obstacle_rows(self.obstacles)
+
+
+def obstacle_row(obstacle: Obstacle) -> np.ndarray:
+    """One obstacle as ``[code, ...]``: plane ``point, unit normal``; sphere ``center,
+    radius``; box ``min, max``; cylinder ``base, unit axis, radius, height``."""
+    v = obstacle.values
+    if obstacle.shape == "plane":
+        numbers = [*v["point"], *_unit(v["normal"])]
+    elif obstacle.shape == "sphere":
+        numbers = [*v["center"], v["radius"]]
+    elif obstacle.shape == "box":
+        numbers = [*v["min"], *v["max"]]
+    else:
+        numbers = [*v["base"], *_unit(v["axis"]), v["radius"], v["height"]]
+    row = np.zeros(OBSTACLE_COLUMNS)
+    row[0] = SHAPES[obstacle.shape]
+    row[1 : 1 + len(numbers)] = numbers
+    return row
+
+
+def obstacle_rows(obstacles: Sequence[Obstacle]) -> np.ndarray:
+    """Every obstacle's row (:func:`obstacle_row`), shape (k, :data:`OBSTACLE_COLUMNS`)."""
+    rows = np.zeros((len(obstacles), OBSTACLE_COLUMNS))
+    for k, obstacle in enumerate(obstacles):
+        rows[k] = obstacle_row(obstacle)
+    return rows
+
+
+def _unit(vector: Sequence[float]) -> list[float]:
+    size = math.sqrt(sum(c * c for c in vector))
+    return [c / size for c in vector]
+
+
+def _plain(value: Any) -> Any:
+    return list(value) if isinstance(value, tuple | list) else value
+
+
+def _tupled(value: Any) -> Any:
+    return tuple(float(c) for c in value) if isinstance(value, list | tuple) else float(value)
