@@ -27,6 +27,9 @@ from ..method.sensing_noise import noisy
 from ..util import grid
 from .loop import compiled_variant
 
+detects = None
+"""The engine's detection rule, bound where :func:`filter_follower` is compiled."""
+
 FOLLOWER_COLUMNS = (
     "filter_active_time",
     "max_filter_change",
@@ -113,8 +116,9 @@ def filter_follower(
 ):  # fmt: skip
     """Follower ``i``'s command ``u`` (m/s) filtered at tick ``tick`` (step ``s``): returns
     ``(vx, vy, vz, active)``. ``detects`` is the engine's detection rule (bound by
-    :mod:`.robot_loop`, which compiles this with its kernels); ``cells`` the grid of the step ``(starts, items, mask, inv_cell)``; ``moving`` marks the
-    followers that were moving at the tick's start (they take their half)."""
+    :mod:`.robot_loop`, which compiles this with its kernels); ``cells`` the grid of the
+    step ``(starts, items, mask, inv_cell)``; ``moving`` marks the followers that were
+    moving at the tick's start (they take their half)."""
     starts, items, mask, inv_cell = cells
     distance, gamma, reach = params[DISTANCE], params[GAMMA], params[REACH]
     count = 0

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..method.avoidance_compiled import CONSTRAINTS
 from ..method.imperfections import (
     ACTUATION_MODELS,
     FAULT_MODES,
@@ -13,7 +14,6 @@ from ..method.imperfections import (
     NO_FAULT,
     steps_of,
 )
-from ..method.avoidance_compiled import CONSTRAINTS
 from ..scenario.scenario import Scenario
 from . import avoidance, robot_loop
 from .state import EngineState, loop_settings

@@ -13,10 +13,11 @@ takes the other half,
     a . u >= (-gamma * h + a . (v_own + v_neighbour)) / 2
 
 with both velocities those of the last tick: the pair's two constraints add up to
-``d|d|/dt >= -gamma h`` whatever those velocities were. The filtered command is the point nearest the paper's
-command ``u0`` in the intersection of the half-spaces and the ball ``|u| <= U`` (Dykstra's
-alternating projections, :func:`safe_command`); ``u0`` itself, bit for bit, when it satisfies
-every half-space and the ball. See docs/avoidance.md for why this keeps the distance.
+``d|d|/dt >= -gamma h`` whatever those velocities were. The filtered command is the point
+nearest the paper's command ``u0`` in the intersection of the half-spaces and the ball
+``|u| <= U`` (Dykstra's alternating projections, :func:`safe_command`); ``u0`` itself, bit
+for bit, when it meets every half-space and the ball. See docs/avoidance.md for why this
+keeps the distance.
 """
 
 from __future__ import annotations

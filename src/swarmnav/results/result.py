@@ -12,7 +12,6 @@ from ..scenario.scenario import Scenario
 from ..util.compare import dataclass_equal
 from .report import build_report
 
-
 AVOIDANCE_RUN = (
     "min_pair_distance",
     "min_pair_time",

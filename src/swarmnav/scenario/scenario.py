@@ -28,8 +28,8 @@ from ..method.imperfections import (
 from ..method.leader import LeaderPath, from_segments, from_waypoints
 from ..method.margins import robust_leader_speed
 from ..method.parameters import (
-    Follower,
     RHO,
+    Follower,
     U,
     parameter_table,
     table_accel_sup,

@@ -170,9 +170,7 @@ class ObstacleTable(Strict):
         given = [key for key in SHAPE_KEYS_ALL if getattr(self, key) is not None]
         missing = [key for key in wanted if key not in given]
         if missing:
-            raise ValueError(
-                f"a {self.shape} needs {_listed(wanted)} (missing {_listed(missing)})"
-            )
+            raise ValueError(f"a {self.shape} needs {_listed(wanted)} (missing {_listed(missing)})")
         extra = [key for key in given if key not in wanted]
         if extra:
             raise ValueError(f"a {self.shape} takes {_listed(wanted)}, not {_listed(extra)}")
