@@ -79,6 +79,7 @@ def run(
 
     sc = load_scenario(scenario)
     warn_unstable_dt(sc)
+    warn_leader_obstacles(sc)
     check_out(out, force)
     with staged_run(out, force) as staging:
         sink = frame_sink(sc, staging, stream)
@@ -157,11 +158,30 @@ def check(
     else:
         _print_check(sc, summary)
     warn_unstable_dt(sc)
+    warn_leader_obstacles(sc)
     if problems:
         where = sc.placement_source or sc.source
         fail(f"{where}: followers: Assumption 1 violated: " + summarize(problems))
     if sc.unsafe_reasons and not sc.allow_unsafe:
         fail(f"{sc.source}: followers: outside the guarantees: " + summarize(sc.unsafe_reasons))
+
+
+def warn_leader_obstacles(sc: Scenario) -> None:
+    """One line on stderr per obstacle the leader's path passes within ``avoidance.distance``
+    of (its path is the user's: no filter moves the leader)."""
+    from ..method.avoidance import leader_clearance
+
+    if sc.avoidance is None:
+        return
+    for entry in leader_clearance(sc):
+        if entry["distance"] < sc.avoidance.distance:
+            print(
+                f"swarmnav: warning: {sc.source}: obstacles[{entry['obstacle']}]: the leader's "
+                f"path passes {entry['distance']:.3g} m from it at {entry['time']:.6g} s, "
+                f"within avoidance.distance = {sc.avoidance.distance:g} m (the leader is not "
+                "filtered)",
+                file=sys.stderr,
+            )
 
 
 def warn_unstable_dt(sc: Scenario) -> None:

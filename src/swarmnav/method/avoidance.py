@@ -117,3 +117,48 @@ def _plain(value: Any) -> Any:
 
 def _tupled(value: Any) -> Any:
     return tuple(float(c) for c in value) if isinstance(value, list | tuple) else float(value)
+
+
+def leader_clearance(scenario: Any, samples_per_metre: float = 20.0) -> list[dict[str, Any]]:
+    """Per obstacle, the least signed distance (m) from the leader's path to it and when
+    (s): its path sampled every ``1 / samples_per_metre`` m and at every corner. Empty
+    without ``[avoidance]``."""
+    from .avoidance_compiled import obstacle_distance
+
+    spec = scenario.avoidance
+    if spec is None or not spec.obstacles:
+        return []
+    times = _path_times(scenario, samples_per_metre)
+    points = _leader_points(scenario.leader, times)
+    clearance = []
+    for k, row in enumerate(spec.rows()):
+        signed = np.array([obstacle_distance(row, *p)[0] for p in points])
+        at = int(np.argmin(signed))
+        clearance.append(
+            {"obstacle": k + 1, "distance": float(signed[at]), "time": float(times[at])}
+        )
+    return clearance
+
+
+def _path_times(scenario: Any, samples_per_metre: float) -> np.ndarray:
+    """Times (s) that sample the leader's path: its corners and about ``samples_per_metre``
+    points per metre travelled, at most 200,000."""
+    leader = scenario.leader
+    speed = max(leader.max_speed, 1e-12)
+    count = int(min(200_000, max(2, scenario.duration * speed * samples_per_metre)))
+    corners = np.asarray(leader.until, dtype=float)
+    corners = corners[np.isfinite(corners) & (corners <= scenario.duration)]
+    return np.unique(np.concatenate([np.linspace(0.0, scenario.duration, count), corners]))
+
+
+def _leader_points(leader: Any, times: np.ndarray) -> np.ndarray:
+    """The leader's positions (m) at ``times`` (s), integrating its piecewise-constant
+    velocity."""
+    until = np.asarray(leader.until, dtype=float)
+    velocity = np.asarray(leader.velocity, dtype=float)
+    starts = np.concatenate([[0.0], until[:-1]])
+    points = np.repeat(np.asarray(leader.position, dtype=float)[None], len(times), axis=0)
+    for begin, end, v in zip(starts, until, velocity, strict=True):
+        span = np.clip(times, begin, end) - begin
+        points += span[:, None] * v
+    return points

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..frames.metrics import METRIC_NAMES
+from ..method.avoidance import leader_clearance
 from ..method.guarantees import GUARANTEES, RULES
 from ..method.imperfections import steps_of
 from ..method.parameters import PARAMETER_NAMES
@@ -16,6 +17,21 @@ from ..util.version import __version__
 if TYPE_CHECKING:  # annotations only
     from ..scenario.scenario import Scenario
     from .result import SimulationResult
+
+AVOIDANCE_RUN = (
+    "min_pair_distance",
+    "min_pair_time",
+    "first_collision_time",
+    "first_collision_agent",
+    "first_collision_other",
+    "first_collision_distance",
+    "agent_contacts",
+    "obstacle_contacts",
+)
+"""The run's separation monitors, in order (``SimulationResult.avoidance_run``): least
+distance between two agents (m) and when (s); the first contact closer than D (s, inf if
+none; the agent; the other agent, or ``-(k + 1)`` for obstacle ``k``; the distance, m); how
+many times an agent came into contact with another agent, with an obstacle."""
 
 
 def build_report(result: SimulationResult) -> dict[str, Any]:
@@ -43,13 +59,81 @@ def build_report(result: SimulationResult) -> dict[str, Any]:
         "connected_always": connectivity is None,
         "first_disconnection_time": None if connectivity is None else connectivity.time,
         "all_followers_selected": bool(np.all(result.targets[1:] >= 0)),
-        "guarantees": {name: _guarantee(result, name) for name in GUARANTEES},
+        "guarantees": {name: _guarantee(result, name) for name in GUARANTEES}
+        | _collision_entry(result),
+        "avoidance": avoidance_entry(result),
         "metrics": _metrics_entry(result),
         "followers": [
             _follower_entry(result, i, sc.n <= DETAILED_FOLLOWERS, faults)
             for i in range(1, sc.n + 1)
         ],
         "wall_time_s": result.wall_time,
+    }
+
+
+COLLISION_RULE = "no two agents, nor an agent and an obstacle, closer than avoidance.distance"
+
+
+def _collision_entry(result: SimulationResult) -> dict[str, Any]:
+    """The guarantee ``collision_free`` of a run with ``[avoidance]`` (none without)."""
+    if "collision_free" not in result.violations:
+        return {}
+    v = result.violations["collision_free"]
+    first = None
+    if v is not None:
+        run = dict(zip(AVOIDANCE_RUN, np.asarray(result.avoidance_run).tolist(), strict=True))
+        other = int(run["first_collision_other"])
+        first = {
+            "time": v.time,
+            "agent": "leader" if v.follower == 0 else v.follower,
+            "other": f"obstacle {-other}" if other < 0 else ("leader" if other == 0 else other),
+            "distance": v.value,
+        }
+    return {"collision_free": {"held": v is None, "rule": COLLISION_RULE, "first_violation": first}}
+
+
+def avoidance_entry(result: SimulationResult) -> dict[str, Any] | None:
+    """What the safety filter did and what the separation monitors saw (None without
+    ``[avoidance]``): the settings, the least distances (between agents, to each obstacle),
+    contacts counted, the leader's clearance from the obstacles, and per follower whose
+    filter acted its time active (s), largest change of the command (m/s), first time, and
+    where it was held out of its band (``band_left``, m; avoidance won over the band)."""
+    spec = result.scenario.avoidance
+    if spec is None or result.avoidance_run is None:
+        return None
+    run = dict(zip(AVOIDANCE_RUN, np.asarray(result.avoidance_run).tolist(), strict=True))
+    per = np.asarray(result.avoidance_followers)
+    obstacles = np.asarray(result.avoidance_obstacles)
+    clearance = leader_clearance(result.scenario)
+    return {
+        **spec.as_dict(),
+        "min_pair_distance": _number(run["min_pair_distance"]),
+        "min_pair_time": _number(run["min_pair_time"]),
+        "agent_contacts": int(run["agent_contacts"]),
+        "obstacle_contacts": int(run["obstacle_contacts"]),
+        "min_obstacle_distance": [
+            {"obstacle": k + 1, "distance": _number(row[0]), "time": _number(row[1])}
+            for k, row in enumerate(obstacles)
+        ],
+        "leader_clearance": clearance,
+        "leader_too_close": [c["obstacle"] for c in clearance if c["distance"] < spec.distance],
+        "filtered_followers": [
+            {
+                "follower": i,
+                "active_time": float(per[i, 0]),
+                "max_change": float(per[i, 1]),
+                "first_time": _number(per[i, 2]),
+                "band_left": float(per[i, 3]),
+                "band_left_time": _number(per[i, 4]),
+            }
+            for i in range(1, len(per))
+            if per[i, 0] > 0.0
+        ],
+        "overridden": [
+            {"follower": i, "time": float(per[i, 4]), "band_left": float(per[i, 3])}
+            for i in range(1, len(per))
+            if math.isfinite(per[i, 4])
+        ],
     }
 
 

@@ -12,21 +12,6 @@ from ..scenario.scenario import Scenario
 from ..util.compare import dataclass_equal
 from .report import build_report
 
-AVOIDANCE_RUN = (
-    "min_pair_distance",
-    "min_pair_time",
-    "first_collision_time",
-    "first_collision_agent",
-    "first_collision_other",
-    "first_collision_distance",
-    "agent_contacts",
-    "obstacle_contacts",
-)
-"""The run's separation monitors, in order: least distance between two agents (m) and when
-(s); the first contact closer than D (s, inf if none; the agent; the other agent, or ``-(k +
-1)`` for obstacle ``k``; the distance, m); how many times an agent came into contact with
-another agent, with an obstacle."""
-
 
 @dataclass(frozen=True)
 class Violation:
@@ -59,10 +44,10 @@ class SimulationResult:
     With ``[avoidance]`` (else None): ``avoidance_followers`` ((n+1, 5): per agent the
     seconds its safety filter changed the command, the largest change (m/s), the first time
     (s, inf never), the most it was held out of its band (m) and when first (s, inf never)),
-    ``avoidance_run`` (the entries of :data:`AVOIDANCE_RUN`) and ``avoidance_obstacles``
-    ((k, 2): per obstacle the least signed distance of any agent (m) and when (s)); the
-    guarantee ``collision_free`` joins ``violations`` (its value the distance, its follower
-    the agent, 0 the leader).
+    ``avoidance_run`` (the entries of :data:`swarmnav.results.report.AVOIDANCE_RUN`) and
+    ``avoidance_obstacles`` ((k, 2): per obstacle the least signed distance of any agent (m)
+    and when (s)); the guarantee ``collision_free`` joins ``violations`` (its value the
+    distance, its follower the agent, 0 the leader).
 
     Swarm metrics (see :mod:`swarmnav.frames.metrics`), shape (F,), NaN at frames where they
     were not evaluated (they are every ``scenario.metrics_period`` frames, and

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..frames.metrics import METRIC_NAMES
 from ..frames.store import FRAME_FIELDS
+from ..method.avoidance import Avoidance
 from ..method.imperfections import Imperfections
 from ..method.leader import LeaderPath
 from ..method.parameters import PARAMETER_NAMES, Follower, gain_columns
@@ -39,7 +40,14 @@ RESULT_ARRAYS = (
     "max_accel_ratio",
 )
 """The result's arrays, saved and read back under their own names (frames first)."""
-ROBOT_ARRAYS = ("max_command_speed_ratio", "max_command_accel_ratio", "lost_target_time")
+ROBOT_ARRAYS = (
+    "max_command_speed_ratio",
+    "max_command_accel_ratio",
+    "lost_target_time",
+    "avoidance_followers",
+    "avoidance_run",
+    "avoidance_obstacles",
+)
 """The result's arrays that runs saved before imperfect robots lack (then None when read)."""
 
 
@@ -71,6 +79,7 @@ def trajectory_arrays(result: SimulationResult) -> dict[str, np.ndarray]:
         "source": np.array(sc.source),
         "description": np.array(sc.description),
         "imperfections": np.array(json.dumps(sc.imperfections.as_dict())),
+        "avoidance": np.array(json.dumps(None if sc.avoidance is None else sc.avoidance.as_dict())),
         "leader_margin": np.float64(np.nan if sc.leader_margin is None else sc.leader_margin),
         "violation_names": np.array(list(result.violations)),
         "violations": np.array([_violation_row(v) for v in result.violations.values()]),
@@ -111,6 +120,7 @@ def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
         gains=str(data["gains_kind"]) if "gains_kind" in data else "paper",
         imperfections=_imperfections(data.get("imperfections")),
         leader_margin=_optional_float(data.get("leader_margin")),
+        avoidance=_avoidance(data.get("avoidance")),
     )
     violations = {
         str(name): None
@@ -240,6 +250,17 @@ def _imperfections(text: Any) -> Imperfections:
         return Imperfections.from_dict(json.loads(str(text)))
     except (TypeError, AttributeError) as error:  # valid JSON of another shape
         raise ValueError(f"imperfections: {error}") from None
+
+
+def _avoidance(text: Any) -> Avoidance | None:
+    """The scenario's ``[avoidance]`` from its JSON (None for runs saved before or without)."""
+    tables = None if text is None else json.loads(str(text))
+    if tables is None:
+        return None
+    try:
+        return Avoidance.from_dict(tables)
+    except (TypeError, AttributeError, KeyError) as error:  # valid JSON of another shape
+        raise ValueError(f"avoidance: {error}") from None
 
 
 def _h5_value(dataset: Any) -> np.ndarray:
