@@ -1,0 +1,79 @@
+"""Runs with ``[avoidance]``: the paper run keeps every pair apart, a filter that never acts
+changes nothing (bit for bit), an obstacle in the way is not entered, and the monitors see
+what the frames show."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from swarmnav.engine.driver import simulate
+from swarmnav.scenario.scenario import scenario_dict, scenario_from_dict
+
+pytestmark = pytest.mark.filterwarnings("error")
+
+
+def _min_pair(positions: np.ndarray) -> float:
+    """The least distance between two agents over the frames (m), by brute force."""
+    gaps = np.linalg.norm(positions[:, :, None] - positions[:, None], axis=3)
+    gaps[:, np.arange(positions.shape[1]), np.arange(positions.shape[1])] = np.inf
+    return float(gaps.min())
+
+
+def test_the_paper_run_with_avoidance_keeps_every_pair_apart_and_connected():
+    data, source = scenario_dict("paper")
+    ideal = simulate(scenario_from_dict(data, source))
+    data["avoidance"] = {"distance": 0.3}
+    result = simulate(scenario_from_dict(data, source))
+    assert _min_pair(ideal.positions) < 0.03  # the paper's law alone: 0.023 m at 120.2 s
+    run = result.report["avoidance"]
+    assert run["min_pair_distance"] >= 0.3 * (1 - 1e-9)
+    assert _min_pair(result.positions) >= 0.3 * (1 - 1e-9)
+    assert run["agent_contacts"] == 0
+    assert result.violations["collision_free"] is None
+    assert result.violations["connectivity"] is None
+    assert run["filtered_followers"]  # the filter did act, near the reversal
+    assert result.report["guarantees_apply"] is False  # measured, not proven
+
+
+def _paper(duration: float) -> dict:
+    data, _ = scenario_dict("paper")
+    data["simulation"]["duration"] = duration
+    return data
+
+
+def test_a_filter_that_never_acts_changes_nothing():
+    data = _paper(30.0)
+    ideal = simulate(scenario_from_dict(data))
+    data["avoidance"] = {"distance": 0.01}
+    filtered = simulate(scenario_from_dict(data))
+    assert filtered.report["avoidance"]["filtered_followers"] == []
+    assert (filtered.targets[1:] >= 0).sum() >= 5  # followers moved
+    for name in ("positions", "velocities", "distances"):
+        assert np.array_equal(getattr(ideal, name), getattr(filtered, name), equal_nan=True)
+    assert filtered.report["avoidance"]["min_pair_distance"] <= _min_pair(filtered.positions)
+
+
+def test_a_sphere_on_the_path_of_a_follower_is_not_entered_by_it():
+    data = _paper(30.0)
+    ideal = simulate(scenario_from_dict(data))
+    # a ball 0.6 m across where the follower that travelled farthest is at 20 s: on the
+    # leader's path too, and the leader (the user's path) is not filtered
+    moved = np.linalg.norm(ideal.positions[-1] - ideal.positions[0], axis=1)
+    who = int(np.argmax(moved[1:])) + 1
+    centre = ideal.positions[np.searchsorted(ideal.times, 20.0), who]
+    data["avoidance"] = {"distance": 0.2}
+    data["obstacles"] = [{"shape": "sphere", "center": centre.tolist(), "radius": 0.3}]
+    assert np.linalg.norm(ideal.positions[:, 1:] - centre, axis=2)[0].min() > 1.0
+    assert np.linalg.norm(ideal.positions[:, who] - centre, axis=1).min() == 0.0
+    result = simulate(scenario_from_dict(data))
+    frames = np.linalg.norm(result.positions - centre, axis=2) - 0.3
+    assert frames[:, 1:].min() >= 0.2 * (1 - 1e-9)  # no follower came within D of it
+    assert any(f["follower"] == who for f in result.report["avoidance"]["filtered_followers"])
+    run = result.report["avoidance"]
+    assert run["leader_too_close"] == [1]
+    assert run["leader_clearance"][0]["distance"] == pytest.approx(frames[:, 0].min(), abs=1e-3)
+    broken = result.report["guarantees"]["collision_free"]
+    assert not broken["held"] and broken["first_violation"]["agent"] == "leader"
+    assert broken["first_violation"]["other"] == "obstacle 1"
+    assert run["min_obstacle_distance"][0]["distance"] <= frames.min()
