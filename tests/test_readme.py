@@ -6,6 +6,7 @@ skipped, each with its reason."""
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import re
 from pathlib import Path
@@ -92,6 +93,11 @@ def test_every_block_runs(tmp_path):
     assert "swarmnav run two.toml --out out" in ran
     assert (tmp_path / "out" / "report.json").is_file()
     assert namespace["robot"].target == "leader"
+    assert "swarmnav run avoid.toml --out avoid" in ran
+    avoided = json.loads((tmp_path / "avoid" / "report.json").read_text())
+    assert avoided["guarantees"]["collision_free"]["held"]
+    assert avoided["avoidance"]["min_pair_distance"] >= avoided["avoidance"]["distance"]
+    assert len(avoided["avoidance"]["min_obstacle_distance"]) == 2
 
 
 @pytest.mark.parametrize("command", sorted(NOT_EXECUTED))
