@@ -73,7 +73,7 @@ def test_every_block_runs(tmp_path):
                 named = re.fullmatch(r"# (\S+\.toml)", first.strip())
                 path = tmp_path / (named.group(1) if named else f"block{line}.toml")
                 path.write_text(text)
-                if "base =" in text:  # a sweep file
+                if re.search(r"^base = \"", text, re.M):  # a sweep file
                     sweep = load_sweep_file(path)
                     assert sweep.scenario(sweep.runs()[0]).n > 0, where
                 else:

@@ -149,11 +149,29 @@ def _bank_tick(table, sensing, control, hist, k, pos, state, cmd, best, budget):
         _add_paths(hist, k, target, budget[0], budget[1])
         if k >= 1:
             select_resting(table, sensing, hist, k, pos, target, best, budget)
+    moving, cells, params, obstacles, rows, follower_mon, flags = _no_avoidance()
     return tick_serial(
         table, sensing, control, hist, k, k * control[1], target, t_select, u_prime, halted,
         exists, last_d, last_own, lost_since, lost_time, cmd, max_cmd_speed2, max_cmd_accel2,
-        best[0], best[1],
+        best[0], best[1], False, moving, cells, params, obstacles, rows, follower_mon, flags,
     )  # fmt: skip
+
+
+@njit(cache=True)
+def _no_avoidance():
+    """The arguments of the loop's tick that a bank does not use: no safety filter (moving,
+    cells, params, obstacles, rows, follower monitors, flags; see
+    :mod:`swarmnav.engine.avoidance`)."""
+    cells = (np.zeros(17, dtype=np.int64), np.zeros(0, dtype=np.int64), np.int64(15), 1.0)
+    return (
+        np.zeros(1, dtype=np.bool_),
+        cells,
+        np.zeros(4),
+        np.zeros((0, 11)),
+        np.zeros((1, 1, 7)),
+        np.zeros((1, 6)),
+        np.zeros((1, 5), dtype=np.bool_),
+    )
 
 
 select_resting = _select_resting
