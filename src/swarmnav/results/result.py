@@ -41,6 +41,14 @@ class SimulationResult:
     command held between control ticks, its change per tick over the tick's length), and
     ``lost_target_time`` (s) is how long it did not sense its target.
 
+    With ``[avoidance]`` (else None): ``avoidance_followers`` ((n+1, 5): per agent the
+    seconds its safety filter changed the command, the largest change (m/s), the first time
+    (s, inf never), the most it was held out of its band (m) and when first (s, inf never)),
+    ``avoidance_run`` (the entries of :data:`swarmnav.results.report.AVOIDANCE_RUN`) and
+    ``avoidance_obstacles`` ((k, 2): per obstacle the least signed distance of any agent (m)
+    and when (s)); the guarantee ``collision_free`` joins ``violations`` (its value the
+    distance, its follower the agent, 0 the leader).
+
     Swarm metrics (see :mod:`swarmnav.frames.metrics`), shape (F,), NaN at frames where they
     were not evaluated (they are every ``scenario.metrics_period`` frames, and
     ``algebraic_connectivity`` every ``scenario.connectivity_period``): ``algebraic_connectivity``
@@ -72,6 +80,9 @@ class SimulationResult:
     max_command_speed_ratio: np.ndarray | None = None
     max_command_accel_ratio: np.ndarray | None = None
     lost_target_time: np.ndarray | None = None
+    avoidance_followers: np.ndarray | None = None
+    avoidance_run: np.ndarray | None = None
+    avoidance_obstacles: np.ndarray | None = None
     wall_time: float = field(default=0.0, compare=False)
 
     @property
