@@ -106,6 +106,18 @@ class Follower:
             object.__setattr__(follower, name, values[name])
         return follower
 
+    @classmethod
+    def trusted_rows(cls, rows: np.ndarray) -> tuple[Follower, ...]:
+        """Followers from the rows of an ``(n, 8)`` array of parameters (in the order of
+        :data:`PARAMETER_NAMES`) already checked by :func:`parameter_problem`."""
+        new = object.__new__
+        followers = []
+        for row in np.asarray(rows, dtype=float).reshape(-1, len(PARAMETER_NAMES)).tolist():
+            follower = new(cls)
+            follower.__dict__.update(zip(PARAMETER_NAMES, row, strict=True))  # frozen
+            followers.append(follower)
+        return tuple(followers)
+
     @cached_property
     def gains(self) -> Gains:
         """The derived gains ``h, V, a, a', l`` of eq. (9)."""

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 from numba import njit
@@ -83,25 +82,14 @@ def band_unreachable(
     "is in the band of" links: ``j -> i`` when ``rho''_i < |x_j - x_i| < rho'_i``.
 
     Only an agent in a follower's band can start it (by leaving the band as it moves), so a
-    follower not reached this way may never select a target. O(n log n) with a KD-tree.
+    follower not reached this way may never select a target. O(n): a breadth-first search
+    on a hash grid with cells of the largest ``rho'``.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import breadth_first_order
-    from scipy.spatial import cKDTree
-
     positions = _relative(positions)
     table = parameter_table(followers) if table is None else table
-    first, second, d = _close_pairs(cKDTree(positions), float(table[1:, OUTER].max()))
-    sources, sinks = [], []
-    for me, other in ((first, second), (second, first)):
-        band = (me > 0) & (d > table[me, INNER]) & (d < table[me, OUTER])
-        sources.append(other[band])
-        sinks.append(me[band])
-    src, dst = np.concatenate(sources), np.concatenate(sinks)
-    n_agents = len(positions)
-    links = coo_matrix((np.ones(len(src)), (src, dst)), shape=(n_agents, n_agents)).tocsr()
-    reached = np.zeros(n_agents, dtype=bool)
-    reached[breadth_first_order(links, 0, directed=True, return_predecessors=False)] = True
+    reached = _band_reached(
+        np.ascontiguousarray(positions), table[:, INNER], table[:, OUTER], table[1:, OUTER].max()
+    )
     return [int(i) for i in np.flatnonzero(~reached)]
 
 
@@ -121,13 +109,6 @@ def _relative(positions: np.ndarray) -> np.ndarray:
     as the original is (absolute coordinates far from the origin round distances)."""
     positions = np.asarray(positions, dtype=float)
     return positions - positions[0]
-
-
-def _close_pairs(tree: Any, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Agent pairs ``(a, b)`` closer than ``radius`` (m), and their distances."""
-    pairs = tree.query_pairs(radius, output_type="ndarray")
-    a, b = pairs[:, 0], pairs[:, 1]
-    return a, b, np.linalg.norm(tree.data[a] - tree.data[b], axis=1)
 
 
 @njit(cache=True)
@@ -166,6 +147,41 @@ def _bands(pos, inner, outer, inv_cell):
                     in_band[i] = True
                     leader_in_a_band = leader_in_a_band or j == 0
     return in_band, leader_in_a_band, nearest_d, nearest
+
+
+@njit(cache=True)
+def _band_reached(pos, inner, outer, reach):
+    """Per agent, whether the leader reaches it along "is in the band of" links (a
+    breadth-first search over a hash grid with cells of ``reach`` = the largest ``rho'``)."""
+    count = len(pos)
+    inv_cell = 1.0 / reach
+    starts, items, mask = grid.build(pos, np.arange(count), inv_cell)
+    reached = np.zeros(count, dtype=np.bool_)
+    reached[0] = True
+    queue = np.empty(count, dtype=np.int64)
+    queue[0] = 0
+    head, tail = 0, 1
+    seen = np.empty(27, dtype=np.int64)
+    while head < tail:
+        j = queue[head]
+        head += 1
+        cx, cy, cz = grid.cell_of(pos[j, 0], pos[j, 1], pos[j, 2], inv_cell)
+        for v in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, seen)):
+            b = seen[v]
+            for k in range(starts[b], starts[b + 1]):
+                i = items[k]
+                if reached[i]:
+                    continue
+                d = math.sqrt(
+                    (pos[j, 0] - pos[i, 0]) ** 2
+                    + (pos[j, 1] - pos[i, 1]) ** 2
+                    + (pos[j, 2] - pos[i, 2]) ** 2
+                )
+                if inner[i] < d < outer[i]:
+                    reached[i] = True
+                    queue[tail] = i
+                    tail += 1
+    return reached
 
 
 def _nearest_beyond(positions: np.ndarray, agents: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -90,10 +90,7 @@ def _violation_row(v: Violation | None) -> tuple[float, float, float]:
 
 
 def _result_from(data: dict[str, np.ndarray]) -> SimulationResult:
-    followers = tuple(
-        Follower.trusted(dict(zip(PARAMETER_NAMES, row, strict=True)))
-        for row in np.asarray(data["parameters"], dtype=float).tolist()
-    )
+    followers = Follower.trusted_rows(data["parameters"])
     scenario = Scenario(
         followers=followers,
         positions=data["initial_positions"],

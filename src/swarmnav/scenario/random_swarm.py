@@ -74,5 +74,4 @@ def random_followers(n: int, seed: int = 0, **ranges: tuple[float, float]) -> li
     problem = parameter_problem(draws)
     if problem is not None:
         raise ParameterError(problem[1], f"{problem[2]} for the ranges given")
-    rows = np.column_stack([draws[name] for name in PARAMETER_NAMES]).tolist()
-    return [Follower.trusted(dict(zip(PARAMETER_NAMES, row, strict=True))) for row in rows]
+    return list(Follower.trusted_rows(np.column_stack([draws[name] for name in PARAMETER_NAMES])))

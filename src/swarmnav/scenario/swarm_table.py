@@ -51,10 +51,7 @@ def read_swarm(path: str | Path) -> tuple[tuple[Follower, ...], np.ndarray | Non
     if problem is not None:
         row, field, rule = problem
         raise ScenarioError(source, f"row {row + 1}, column {field}", rule)
-    rows = np.column_stack([values[name] for name in PARAMETER_NAMES]).tolist()
-    followers = tuple(
-        Follower.trusted(dict(zip(PARAMETER_NAMES, row, strict=True))) for row in rows
-    )
+    followers = Follower.trusted_rows(np.column_stack([values[name] for name in PARAMETER_NAMES]))
     positions = None
     if "x" in values:
         positions = np.column_stack([values[c] for c in POSITION_COLUMNS])
