@@ -13,6 +13,7 @@ the followers that cannot be reached from the leader along "is in the band of" l
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 
@@ -306,13 +307,28 @@ def _insert(pos, i, inv_cell, mask, heads, after):
     heads[b] = i
 
 
+NEAR_FIRST = np.array(
+    sorted(itertools.product((-1, 0, 1), repeat=3), key=lambda o: sum(map(abs, o))),
+    dtype=np.int64,
+)
+"""The 27 cell offsets around a cell, its own first, then faces, edges and corners: a
+placement that fails mostly fails on a near neighbour, found first this way."""
+
+
 @njit(cache=True)
 def _fits(pos, i, exclusion, inv_cell, mask, heads, after):
     """Whether follower ``i`` at ``pos[i]`` has no agent in its inner sphere and sits in
-    no placed follower's (both widened by the margin)."""
+    no placed follower's (both widened by the margin). A conflict lies within the cell size
+    (the largest such sphere), so cells farther than that from ``pos[i]`` are skipped."""
     cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+    fx = pos[i, 0] * inv_cell - cx
+    fy = pos[i, 1] * inv_cell - cy
+    fz = pos[i, 2] * inv_cell - cz
     for q in range(27):
-        j = heads[grid.neighbour_bucket(cx, cy, cz, q, mask)]
+        ox, oy, oz = NEAR_FIRST[q, 0], NEAR_FIRST[q, 1], NEAR_FIRST[q, 2]
+        if _cell_gap(fx, ox) + _cell_gap(fy, oy) + _cell_gap(fz, oz) > 1.0 + 1e-6:
+            continue
+        j = heads[grid.bucket(cx + ox, cy + oy, cz + oz, mask)]
         while j >= 0:
             dx = pos[i, 0] - pos[j, 0]
             dy = pos[i, 1] - pos[j, 1]
@@ -322,6 +338,16 @@ def _fits(pos, i, exclusion, inv_cell, mask, heads, after):
                 return False
             j = after[j]
     return True
+
+
+@njit(cache=True, inline="always")
+def _cell_gap(fraction, offset):
+    """Squared distance, in cell sizes, from a point at ``fraction`` (0..1) across its cell
+    to the neighbouring cell at ``offset`` (-1, 0 or 1) along one axis."""
+    if offset == 0:
+        return 0.0
+    gap = fraction if offset < 0 else 1.0 - fraction
+    return gap * gap
 
 
 def _unreachable_from_leader(positions: np.ndarray, table: np.ndarray) -> list[int]:
