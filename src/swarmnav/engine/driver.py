@@ -164,14 +164,19 @@ def _advance(
 
 
 def _scratch(n_agents: int) -> tuple[np.ndarray, ...]:
-    """Work arrays of target selection: earliest crossing, best candidate and its key, the
-    followers touched this step and their count."""
+    """Work arrays of target selection (earliest crossing, best candidate and its key, the
+    followers touched this step and their count), then the spanning tree of the last
+    connectivity search (parent, and children as compressed rows; none yet), kept across
+    chunks so that a chunk does not start with a search of the whole swarm."""
     return (
         np.full(n_agents, np.inf),
         np.full(n_agents, NO_TARGET, dtype=np.int64),
         np.zeros(n_agents, dtype=np.uint64),
         np.zeros(n_agents, dtype=np.int64),
         np.zeros(1, dtype=np.int64),
+        np.full(n_agents, -1, dtype=np.int64),
+        np.zeros(n_agents + 1, dtype=np.int64),
+        np.zeros(n_agents, dtype=np.int64),
     )
 
 

@@ -130,7 +130,11 @@ def _crossings(table, prev_pos, pos, target, j, grid_arrays, inv_cell, gap, scra
                 earliest[i] = min(earliest[i], tau)
             elif tau <= earliest[i] + TIE_TOLERANCE:
                 key = tie_key(seed, i, j)
-                if best_j[i] == NO_TARGET or key < best_key[i]:
+                if (
+                    best_j[i] == NO_TARGET
+                    or key < best_key[i]
+                    or (key == best_key[i] and j < best_j[i])
+                ):
                     best_j[i] = j
                     best_key[i] = key
     return gap, crossed
@@ -153,19 +157,21 @@ def select_step(
     dt,
     scratch,
     crossers,
+    movers,
+    n_movers,
 ):
     """Resting followers select targets from the crossings of step ``s - 1 -> s``.
 
-    Only movers (the leader and followers with a target) whose travel since their last test
-    reaches their budget are tested. The earliest crossing wins; crossings within
-    :data:`TIE_TOLERANCE` of it are ranked by :func:`tie_key`. Returns how many selected.
+    Only movers (``movers[:n_movers]``: the leader and followers with a target, in any order)
+    whose travel since their last test reaches their budget are tested. The earliest crossing
+    wins; crossings within :data:`TIE_TOLERANCE` of it are ranked by :func:`tie_key` (then by
+    the lower number, so the order of the movers does not matter). Returns how many selected.
     """
     earliest, best_j, _, touched, counts = scratch
     counts[0] = 0
     n_crossers = 0
-    for j in range(len(target)):
-        if j > 0 and target[j] == NO_TARGET:
-            continue
+    for m in range(n_movers):
+        j = movers[m]
         dx = pos[j, 0] - prev_pos[j, 0]
         dy = pos[j, 1] - prev_pos[j, 1]
         dz = pos[j, 2] - prev_pos[j, 2]
@@ -231,29 +237,28 @@ def _follower_step(
     window_accel2,
     first_time,
     first_value,
+    movers,
+    n_movers,
 ):
-    """Step ``s`` for every follower: the law, its monitors, and the Euler update.
+    """Step ``s`` for every follower with a target (``movers[1:n_movers]``; ``movers[0]`` is
+    the leader): the law, its monitors, and the Euler update. A resting follower is not
+    touched: it never moved, so every position buffer holds its start and its velocity is 0.
 
     Speed and acceleration monitors hold squared ratios (``(|u|/U_leader)^2``,
     ``(|du/dt|/A)^2``), which spares two square roots per follower and step.
 
     Reads positions ``pos``; replaces each follower's last velocity in ``vel`` by its command
     at time ``t`` (only follower ``i`` reads ``vel[i]``) and writes ``new_pos = pos + dt *
-    vel``. Returns how many followers have no
-    target or a broken link (``r > rho``). Arrays come one by one, not in a tuple: inside
-    ``prange``, writes to arrays unpacked from a tuple argument were seen to be lost.
+    vel``. Returns how many of them have a broken link (``r > rho``). Arrays come one by one,
+    not in a tuple: inside ``prange``, writes to arrays unpacked from a tuple argument were
+    seen to be lost.
     """
     loose = 0
     inv_dt2 = 1.0 / (dt * dt)
     inv_bound2 = 1.0 / (bound * bound)
-    for i in prange(1, pos.shape[0]):
+    for k in prange(1, n_movers):
+        i = movers[k]
         j = target[i]
-        if j == NO_TARGET:
-            for c in range(3):
-                vel[i, c] = 0.0
-                new_pos[i, c] = pos[i, c]
-            loose += 1
-            continue
         vx, vy, vz, u_prime_i, r, _ = law_row(
             table, i, pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2],
             u_prime[i],
@@ -363,6 +368,9 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     """Run steps ``step_begin <= s < step_end``; returns ``(frames written, first time the
     sensing graph was found not leader semi-connected, or inf)``.
 
+    ``scratch`` holds the work arrays of target selection and, kept from chunk to chunk, the
+    last connectivity search's spanning tree (``parent``, ``child_start``, ``child_items``).
+
     ``state`` is ``(pos, prev_pos, vel, target, t_select, u_prime, traveled, gap)``, updated
     in place; ``leader`` is ``(until, velocity)``; ``settings`` is ``(bound, dt, seed,
     step_begin, step_end, total_steps, record_every)``. Positions
@@ -382,13 +390,12 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     inv_cell = 1.0 / cell
     floor_gap = cell - outer_max
     pos, prev_pos, vel = state_pos, state_prev_pos, state_vel  # vel is updated in place
-    spare_pos = np.empty((n_agents, 3))
+    spare_pos = pos.copy()  # a resting follower's start, in every buffer
     visited = np.zeros(n_agents, dtype=np.bool_)
     everyone = np.ones(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
-    parent = np.full(n_agents, -1, dtype=np.int64)
-    child_start = np.zeros(n_agents + 1, dtype=np.int64)
-    child_items = np.zeros(n_agents, dtype=np.int64)
+    selection, tree = scratch[:5], scratch[5:]
+    parent, child_start, child_items = tree
     movers = np.zeros(n_agents, dtype=np.int64)
     n_movers = _movers(target, movers)
     crossers = np.zeros(n_agents, dtype=np.int64)
@@ -402,20 +409,21 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
         if s >= 1 and n_resting > 0:
             selected = select_step(
                 table, prev_pos, pos, target, t_select, traveled, gap, grid_arrays,
-                inv_cell, floor_gap, seed, s, dt, scratch, crossers,
+                inv_cell, floor_gap, seed, s, dt, selection, crossers, movers, n_movers,
             )  # fmt: skip
             n_resting -= selected
             if selected > 0:
-                n_movers = _append(movers, n_movers, scratch[3], selected)
+                n_movers = _append(movers, n_movers, selection[3], selected)
         new_pos = spare_pos
         lx, ly, lz = leader_velocity(until, leader_vel, t)
         vel[0, 0], vel[0, 1], vel[0, 2] = lx, ly, lz
         new_pos[0, 0] = pos[0, 0] + dt * lx
         new_pos[0, 1] = pos[0, 1] + dt * ly
         new_pos[0, 2] = pos[0, 2] + dt * lz
-        loose = follower_step(
+        loose = n_resting + follower_step(
             table, pos, new_pos, vel, target, u_prime, dt, bound, t, s,
             max_r_ratio, min_r, max_speed2, max_accel2, window_accel2, first_time, first_value,
+            movers, n_movers,
         )  # fmt: skip
         if (
             loose > 0
