@@ -28,11 +28,13 @@ ProgressCallback = Callable[[int, int], None]
 CHUNK_SECONDS = 0.1
 """Target wall time of one compiled chunk: short enough for a live progress bar."""
 PARALLEL_THRESHOLD = 2000
-"""Followers from which the per-follower update runs on all threads (below, one thread)."""
+"""Followers updated per step from which the update runs on all threads (below, one
+thread): in the ideal loop the followers with a target (a resting follower costs nothing),
+with imperfect robots every follower."""
 
 
 def use_threads(n_followers: int) -> bool:
-    """Whether a swarm this large runs its per-follower update on all of Numba's threads."""
+    """Whether updating this many followers per step is worth all of Numba's threads."""
     return n_followers >= PARALLEL_THRESHOLD and numba.get_num_threads() > 1
 
 
@@ -46,8 +48,9 @@ def simulate(
 ) -> SimulationResult:
     """Simulate ``scenario`` with the compiled engine; see :class:`SimulationResult`.
 
-    ``parallel`` forces the threaded (True) or serial (False) update; by default it is used
-    from :data:`PARALLEL_THRESHOLD` followers on. Both give bitwise the same result.
+    ``parallel`` forces the threaded (True) or serial (False) update; by default it is used,
+    chunk by chunk, from :data:`PARALLEL_THRESHOLD` followers updated per step on. Both give
+    bitwise the same result.
     ``targets`` (shape (n + 1,), 0 the leader, -1 none) starts followers already following
     those targets, selected at t = 0 (for instance the tree of
     :func:`swarmnav.method.placement.placement_tree`); by default every follower starts at rest.
@@ -68,7 +71,6 @@ def simulate(
         state.target[0] = NO_TARGET
         state.t_select[state.target >= 0] = 0.0
     total = scenario.steps
-    threaded = use_threads(scenario.n) if parallel is None else parallel
     scratch = _scratch(len(table))
     sink = MemoryFrames() if frames_to is None else frames_to
     metrics: list[dict[str, np.ndarray]] = []
@@ -81,8 +83,11 @@ def simulate(
         )
         tick = time.perf_counter()
         if isinstance(state, RobotState):
+            threaded = use_threads(scenario.n) if parallel is None else parallel
             advance_robots(scenario, table, state, frames, begin, end, threaded)
         else:
+            movers = int(np.count_nonzero(state.target[1:] >= 0))
+            threaded = use_threads(movers) if parallel is None else parallel
             _advance(scenario, table, state, frames, scratch, begin, end, threaded)
         metrics.append(chunk_metrics(scenario, state, frames, recorded, tracker))
         if origin.any():
