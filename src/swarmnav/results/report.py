@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -45,10 +44,7 @@ def build_report(result: SimulationResult) -> dict[str, Any]:
         "all_followers_selected": bool(np.all(result.targets[1:] >= 0)),
         "guarantees": {name: _guarantee(result, name) for name in GUARANTEES},
         "metrics": _metrics_entry(result),
-        "followers": [
-            _follower_entry(result, i, sc.n <= DETAILED_FOLLOWERS, faults)
-            for i in range(1, sc.n + 1)
-        ],
+        "followers": _follower_entries(result, sc.n <= DETAILED_FOLLOWERS, faults),
         "wall_time_s": result.wall_time,
     }
 
@@ -149,34 +145,60 @@ DETAILED_FOLLOWERS = 1000
 """Up to this many followers, each report entry also repeats its parameters and gains."""
 
 
-def _follower_entry(
-    result: SimulationResult, i: int, detailed: bool, faults: dict[int, dict[str, Any]]
-) -> dict[str, Any]:
-    follower = result.scenario.followers[i - 1]
-    target = int(result.targets[i])
+def _follower_entries(
+    result: SimulationResult, detailed: bool, faults: dict[int, dict[str, Any]]
+) -> list[dict[str, Any]]:
+    """One entry per follower, built column by column (a million followers take seconds)."""
+    n = result.scenario.n
     speed, accel = command_ratios(result)
     lost = result.lost_target_time
-    entry = {
-        "number": i,
-        "target": None if target < 0 else ("leader" if target == 0 else target),
-        "t_select": _number(result.t_select[i]),
-        "max_distance_ratio": _number(result.max_distance_ratio[i]),
-        "min_distance": _number(result.min_distance[i]),
-        "max_speed_ratio": float(result.max_speed_ratio[i]),
-        "max_accel_ratio": float(result.max_accel_ratio[i]),
-        "max_command_speed_ratio": float(speed[i]),
-        "max_command_accel_ratio": float(accel[i]),
-        "lost_target_time": 0.0 if lost is None else float(lost[i]),
-        "fault": faults.get(i),
-    }
+    targets = [None if t < 0 else ("leader" if t == 0 else t) for t in result.targets[1:].tolist()]
+    columns = zip(
+        range(1, n + 1),
+        targets,
+        _numbers(result.t_select[1:]),
+        _numbers(result.max_distance_ratio[1:]),
+        _numbers(result.min_distance[1:]),
+        np.asarray(result.max_speed_ratio[1:], dtype=float).tolist(),
+        np.asarray(result.max_accel_ratio[1:], dtype=float).tolist(),
+        np.asarray(speed[1:], dtype=float).tolist(),
+        np.asarray(accel[1:], dtype=float).tolist(),
+        [0.0] * n if lost is None else np.asarray(lost[1:], dtype=float).tolist(),
+        strict=True,
+    )
+    entries = [
+        {
+            "number": i,
+            "target": target,
+            "t_select": t_select,
+            "max_distance_ratio": distance_ratio,
+            "min_distance": min_distance,
+            "max_speed_ratio": speed_ratio,
+            "max_accel_ratio": accel_ratio,
+            "max_command_speed_ratio": command_speed,
+            "max_command_accel_ratio": command_accel,
+            "lost_target_time": lost_time,
+            "fault": faults.get(i),
+        }
+        for (
+            i, target, t_select, distance_ratio, min_distance, speed_ratio, accel_ratio,
+            command_speed, command_accel, lost_time,
+        ) in columns
+    ]  # fmt: skip
     if detailed:
-        entry["parameters"] = {name: getattr(follower, name) for name in PARAMETER_NAMES}
-        entry["gains"] = vars(follower.gains)
-    return entry
+        for entry, follower in zip(entries, result.scenario.followers, strict=True):
+            entry["parameters"] = {name: getattr(follower, name) for name in PARAMETER_NAMES}
+            entry["gains"] = vars(follower.gains)
+    return entries
 
 
-def _number(value: float) -> float | None:
-    return None if not math.isfinite(value) else float(value)
+def _numbers(values: np.ndarray) -> list[float | None]:
+    """``values`` as floats, None where not finite."""
+    values = np.asarray(values, dtype=float)
+    return [
+        v if finite else None
+        for v, finite in zip(values.tolist(), np.isfinite(values).tolist(), strict=True)
+    ]
 
 
 def _finite_max(values: np.ndarray) -> float | None:

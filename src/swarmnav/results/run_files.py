@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..frames.metrics import METRIC_NAMES
-from ..frames.store import FRAME_FIELDS
+from ..frames.store import FRAME_FIELDS, frame_bytes
 from ..method.imperfections import Imperfections
 from ..method.leader import LeaderPath
 from ..method.parameters import PARAMETER_NAMES, Follower, gain_columns
@@ -160,7 +160,11 @@ def finish_streamed(result: SimulationResult, final: Path) -> Path:
 
 
 def thinned(result: SimulationResult, max_frames: int) -> SimulationResult:
-    """``result`` with at most about ``max_frames`` frames (every k-th), read into memory."""
+    """``result`` with at most about ``max_frames`` frames (every k-th), read into memory;
+    for a streamed run also at most about :data:`PLOT_MAX_BYTES` of them."""
+    if streamed_file(result) is not None:
+        frame = frame_bytes(result.scenario.n + 1, 1)
+        max_frames = max(2, min(max_frames, PLOT_MAX_BYTES // frame))
     step = max(1, -(-len(result.times) // max_frames))
     if step == 1 and streamed_file(result) is None:
         return result
@@ -175,6 +179,8 @@ def thinned(result: SimulationResult, max_frames: int) -> SimulationResult:
 
 PLOT_MAX_FRAMES = 4000
 """Figures of streamed runs are drawn from at most about this many frames."""
+PLOT_MAX_BYTES = 2**30
+"""... and from at most about this many bytes of them (a million followers: 14 frames)."""
 
 
 def save_run(result: SimulationResult, out_dir: Path, figures: bool = True) -> list[Path]:
@@ -193,7 +199,7 @@ def save_run(result: SimulationResult, out_dir: Path, figures: bool = True) -> l
         from ..viz.figures import write_figures
 
         written += write_figures(thinned(result, PLOT_MAX_FRAMES), out_dir)
-    written.append(write_json(result.report, out_dir / "report.json"))
+    written.append(write_json(result.report, out_dir / "report.json", rows="followers"))
     return written
 
 

@@ -17,15 +17,14 @@ trajectory figure draws :data:`LINES_MAX` followers (evenly spread by number) pl
 start point."""
 
 
-def follower_colors(n: int) -> list[tuple[float, float, float, float]]:
-    """One RGBA colour per follower ``1..n`` (index 0 is follower 1): tab10 up to 10
-    followers, viridis over the follower number beyond. Every figure, the viewer and the
-    animations use these."""
+def follower_colors(n: int) -> np.ndarray:
+    """One RGBA colour per follower ``1..n``, shape ``(n, 4)`` (row 0 is follower 1): tab10
+    up to 10 followers, viridis over the follower number beyond. Every figure, the viewer and
+    the animations use these."""
     if n <= LEGEND_MAX:
-        cmap = colormaps["tab10"]
-        return [cmap(i) for i in range(n)]
+        return np.asarray(colormaps["tab10"](np.arange(n)), dtype=float).reshape(n, 4)
     cmap, norm = colormaps["viridis"], Normalize(1, n)
-    return [cmap(norm(i)) for i in range(1, n + 1)]
+    return np.asarray(cmap(norm(np.arange(1, n + 1))), dtype=float)
 
 
 def drawn_followers(n: int) -> np.ndarray:
