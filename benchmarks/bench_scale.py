@@ -1,6 +1,8 @@
 """Large swarms: throughput from 10 to 100,000 followers, threads, start-up and memory.
 
     python benchmarks/bench_scale.py [--sizes 10 100 1000 10000 100000] [--quick]
+    python benchmarks/bench_scale.py --million
+
 
 For each size, a random heterogeneous swarm (``swarmnav.random_followers``) placed by
 ``placement_tree`` starts in steady state (every follower already following the agent it was
@@ -12,6 +14,14 @@ ratio compares time per step. Cold compilation (an empty Numba cache) and a cach
 (import, load a scenario, first step) are timed in fresh processes, and the peak memory of a
 100,000-follower run recorded every 100 steps for 200 s (frames streamed to HDF5) is read
 from the child process. Prints a table and writes benchmarks/results/scale.json.
+
+``--million`` runs only the long case instead: a scenario of 1,000,000 random followers
+(``[followers] random``, default parameters, the placement generated from the seed) led for
+10 s at ``dt = 1 ms`` with every other setting at its default, end to end through
+``swarmnav run`` (frames streamed to HDF5, metrics, figures, report), timed from outside by
+``/usr/bin/time -v`` (wall time and peak resident memory of the process). The generated
+placement is then checked against Assumption 1 and the connectivity rule
+(``swarmnav.assumption1_problems``, not timed). Writes benchmarks/results/million.json.
 """
 
 from __future__ import annotations
@@ -137,6 +147,62 @@ def peak_memory(n: int, duration: float, dt: float) -> dict:
     }
 
 
+MILLION = """
+[simulation]
+dt = 0.001
+duration = 10.0
+seed = 1
+
+[leader]
+segments = [
+    { until = 5.0, direction = [1.0, 0.0, 0.0] },
+    { until = 10.0, direction = [0.0, 0.0, 1.0] },
+]
+
+[followers]
+random = { n = 1000000, seed = 1 }
+"""
+
+
+def million() -> dict:
+    """The million-follower run through ``swarmnav run``, measured by ``/usr/bin/time -v``."""
+    with tempfile.TemporaryDirectory() as folder:
+        scenario = Path(folder) / "million.toml"
+        scenario.write_text(MILLION)
+        out = Path(folder) / "out"
+        command = ["/usr/bin/time", "-v", sys.executable, "-m", "swarmnav", "run"]
+        done = subprocess.run(
+            [*command, str(scenario), "-o", str(out), "-q"], capture_output=True, text=True
+        )
+        usage = dict(
+            line.strip().rsplit(": ", 1) for line in done.stderr.splitlines() if ": " in line
+        )
+        report = json.loads((out / "report.json").read_text()) if done.returncode < 2 else {}
+        files = {p.name: p.stat().st_size for p in out.iterdir()} if out.is_dir() else {}
+        problems = placement_problems(out) if done.returncode < 2 else ["no run written"]
+    clock = usage["Elapsed (wall clock) time (h:mm:ss or m:ss)"].split(":")
+    h, m, sec = ["0", "0", *clock][-3:]
+    return {
+        "n": 1_000_000,
+        "simulated_s": 10.0,
+        "dt_s": 0.001,
+        "exit_status": done.returncode,
+        "wall_s": 3600 * int(h) + 60 * int(m) + float(sec),
+        "peak_rss_mib": int(usage["Maximum resident set size (kbytes)"]) / 1024,
+        "cpu_s": float(usage["User time (seconds)"]) + float(usage["System time (seconds)"]),
+        "placement_problems": problems[:5],
+        "followers_selected": sum(f["target"] is not None for f in report.get("followers", [])),
+        "report_wall_time_s": report.get("wall_time_s"),
+        "files_bytes": files,
+    }
+
+
+def placement_problems(out: Path) -> list[str]:
+    """Assumption 1 and initial connectivity checked on the run's generated placement."""
+    run = sn.load_run(out)
+    return sn.assumption1_problems(run.scenario.positions, run.scenario.followers)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000, 10_000, 100_000])
@@ -144,8 +210,26 @@ def main() -> None:
     parser.add_argument(
         "--memory-dt", type=float, default=0.01, help="dt of the 200 s memory run (s)"
     )
-    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "scale.json"))
+    parser.add_argument(
+        "--million",
+        action="store_true",
+        help="only the 1,000,000-follower run through `swarmnav run` (minutes)",
+    )
+    parser.add_argument("--out", default=None, help="default: results/scale.json or million.json")
     args = parser.parse_args()
+    results = Path(__file__).parent / "results"
+    if args.million:
+        row = million()
+        print(
+            "1,000,000 followers, 10 s at dt = 1 ms through swarmnav run: "
+            f"exit {row['exit_status']}, wall {row['wall_s']:.0f} s, "
+            f"peak RSS {row['peak_rss_mib']:.0f} MiB, CPU {row['cpu_s']:.0f} s; "
+            f"placement problems: {row['placement_problems'] or 'none'}"
+        )
+        out = Path(args.out or results / "million.json")
+        out.write_text(json.dumps({"machine": describe(), **row}, indent=2) + "\n")
+        return
+    args.out = args.out or str(results / "scale.json")
 
     starts = start_times()
     rows = [throughput(n, args.quick) for n in args.sizes]
