@@ -14,19 +14,23 @@ from swarmnav.method.parameters import parameter_table
 from swarmnav.util import grid
 
 
-def grid_selection(table, prev_pos, pos, target, seed):
-    """One call of the loop's grid-based selection with every mover due for a test."""
+def grid_selection(table, prev_pos, pos, target, seed, order=None):
+    """One call of the loop's grid-based selection with every mover due for a test; the
+    movers are taken in index order, or in the order of the permutation ``order``."""
     target = target.copy()
     t_select = np.full(len(target), np.nan)
     resting = np.flatnonzero(target == kernels.NO_TARGET)
     resting = resting[resting > 0]
+    movers = np.flatnonzero((target != kernels.NO_TARGET) | (np.arange(len(target)) == 0))
+    if order is not None:
+        movers = movers[order(len(movers))]
     inv_cell = 1.0 / table[1:, 0].max()
     grid_arrays = grid.build(pos, resting, inv_cell)
     floor_gap = table[1:, 0].max() - table[1:, 1].max()
     loop.select_step(
         table, prev_pos, pos, target, t_select, np.zeros(len(pos)), np.zeros(len(pos)),
-        grid_arrays, inv_cell, floor_gap, seed, 1, 1.0, _scratch(len(pos)),
-        np.zeros(len(pos), dtype=np.int64),
+        grid_arrays, inv_cell, floor_gap, seed, 1, 1.0, _scratch(len(pos))[:5],
+        np.zeros(len(pos), dtype=np.int64), movers, len(movers),
     )  # fmt: skip
     return target, t_select
 
@@ -44,6 +48,9 @@ def test_grid_selection_picks_what_all_pairs_picks(seed):
     prev_pos = pos.copy()
     prev_pos[moving] -= rng.normal(scale=1.5, size=(moving.sum(), 3))
     got, t_select = grid_selection(table, prev_pos, pos, target, seed)
+    shuffled = grid_selection(table, prev_pos, pos, target, seed, order=rng.permutation)
+    np.testing.assert_array_equal(shuffled[0], got)  # the movers' order changes nothing
+    np.testing.assert_array_equal(shuffled[1], t_select)
     chosen = 0
     for i in range(1, n + 1):
         if target[i] >= 0:

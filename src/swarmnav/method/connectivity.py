@@ -32,9 +32,15 @@ def leader_semi_connected_grid(table, pos, visited, queue):
 @njit(cache=True, inline="always")
 def _senses(table, pos, j, i):
     """Whether follower ``i`` senses agent ``j`` (within the tolerance ``LIMIT``)."""
-    dx = pos[j, 0] - pos[i, 0]
-    dy = pos[j, 1] - pos[i, 1]
-    dz = pos[j, 2] - pos[i, 2]
+    return _senses_from(table, pos, j, i, pos[i, 0], pos[i, 1], pos[i, 2])
+
+
+@njit(cache=True, inline="always")
+def _senses_from(table, pos, j, i, x, y, z):
+    """:func:`_senses` with follower ``i`` at ``(x, y, z)`` (m), its position read elsewhere."""
+    dx = pos[j, 0] - x
+    dy = pos[j, 1] - y
+    dz = pos[j, 2] - z
     reach = table[i, RHO] * LIMIT
     return dx * dx + dy * dy + dz * dz <= reach * reach
 
@@ -112,6 +118,7 @@ def leader_semi_connected_tree(table, pos, visited, queue, parent, exists):
             members[k] = i
             k += 1
     starts, items, mask = grid.build(pos, members, inv_cell)
+    near = grid.gather(pos, items)  # read in bucket order: the same search, fewer cache misses
     visited[:] = False
     visited[0] = True
     queue[0] = 0
@@ -126,7 +133,7 @@ def leader_semi_connected_tree(table, pos, visited, queue, parent, exists):
                 i = items[k]
                 if visited[i] or i == 0:
                     continue
-                if _senses(table, pos, j, i):
+                if _senses_from(table, pos, j, i, near[k, 0], near[k, 1], near[k, 2]):
                     visited[i] = True
                     parent[i] = j
                     queue[tail] = i

@@ -117,28 +117,28 @@ def _bands(pos, inner, outer, inv_cell):
     """One sweep of a hash grid with cells of the largest ``rho'``: per agent, whether some
     other agent lies in its band ``rho'' < r < rho'``; whether the leader lies in a follower's
     band; and the nearest other agent within one cell size (distance, m, and index, the lowest
-    on ties; ``inf`` and -1 when there is none)."""
+    on ties; ``inf`` and -1 when there is none). Agents are swept in bucket order, reading
+    positions gathered in that order."""
     count = len(pos)
     starts, items, mask = grid.build(pos, np.arange(count), inv_cell)
+    near = grid.gather(pos, items)
     reach2 = (1.0 / inv_cell) ** 2
     in_band = np.zeros(count, dtype=np.bool_)
     nearest_d = np.full(count, np.inf)
     nearest = np.full(count, -1, dtype=np.int64)
     leader_in_a_band = False
     seen = np.empty(27, dtype=np.int64)
-    for i in range(count):
-        cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+    for a in range(count):
+        i = items[a]
+        xi, yi, zi = near[a, 0], near[a, 1], near[a, 2]
+        cx, cy, cz = grid.cell_of(xi, yi, zi, inv_cell)
         for v in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, seen)):
             b = seen[v]
             for k in range(starts[b], starts[b + 1]):
                 j = items[k]
                 if j == i:
                     continue
-                d2 = (
-                    (pos[j, 0] - pos[i, 0]) ** 2
-                    + (pos[j, 1] - pos[i, 1]) ** 2
-                    + (pos[j, 2] - pos[i, 2]) ** 2
-                )
+                d2 = (near[k, 0] - xi) ** 2 + (near[k, 1] - yi) ** 2 + (near[k, 2] - zi) ** 2
                 if d2 > reach2:
                     continue
                 d = math.sqrt(d2)
@@ -157,6 +157,7 @@ def _band_reached(pos, inner, outer, reach):
     count = len(pos)
     inv_cell = 1.0 / reach
     starts, items, mask = grid.build(pos, np.arange(count), inv_cell)
+    near = grid.gather(pos, items)
     reached = np.zeros(count, dtype=np.bool_)
     reached[0] = True
     queue = np.empty(count, dtype=np.int64)
@@ -174,9 +175,9 @@ def _band_reached(pos, inner, outer, reach):
                 if reached[i]:
                     continue
                 d = math.sqrt(
-                    (pos[j, 0] - pos[i, 0]) ** 2
-                    + (pos[j, 1] - pos[i, 1]) ** 2
-                    + (pos[j, 2] - pos[i, 2]) ** 2
+                    (pos[j, 0] - near[k, 0]) ** 2
+                    + (pos[j, 1] - near[k, 1]) ** 2
+                    + (pos[j, 2] - near[k, 2]) ** 2
                 )
                 if inner[i] < d < outer[i]:
                     reached[i] = True

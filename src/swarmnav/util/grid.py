@@ -61,6 +61,17 @@ def build(pos, members, inv_cell):
     return starts, items, mask
 
 
+@njit(cache=True)
+def gather(pos, items):
+    """``pos[items]`` (shape (m, 3)): the agents' positions in bucket order, so that a sweep
+    of a bucket reads memory in order."""
+    out = np.empty((len(items), 3))
+    for k in range(len(items)):
+        for c in range(3):
+            out[k, c] = pos[items[k], c]
+    return out
+
+
 @njit(cache=True, inline="always")
 def cell_of(x, y, z, inv_cell):
     """Integer cell ``(cx, cy, cz)`` of the point ``(x, y, z)`` (m)."""
