@@ -1,11 +1,13 @@
-"""Start-up: a cached start, ``import swarmnav``, and loading a 100,000-row swarm table.
+"""Start-up: a cached start, ``swarmnav run`` up to the simulation, ``import swarmnav``, and
+loading a 100,000-row swarm table.
 
     python benchmarks/bench_startup.py [--repeats 5] [--rows 100000]
 
 Each figure is timed in fresh processes (the Numba cache already filled by a first, untimed
 one), interleaved, and reported as the median wall and CPU time with the load average, since
-the machine may be shared. Alongside, the floor that no swarmnav change can lower: a process
-that imports Numba and calls one cached compiled function. The table is written by
+the machine may be shared. ``swarmnav run paper`` is timed up to the call that starts the
+simulation (the process exits there). Alongside, the floor that no swarmnav change can lower:
+a process that imports Numba and calls one cached compiled function. The table is written by
 ``swarmnav.scenario.swarm_table.random_swarm`` (with its positions); loading it reads the CSV,
 checks every row and Assumption 1, and is timed inside the child, after ``import swarmnav``.
 Prints the figures and writes benchmarks/results/startup.json.
@@ -28,6 +30,12 @@ from machine import describe
 START = (
     "import swarmnav as sn; sc = sn.load_scenario('paper');"
     "sn.simulate(sc.with_changes(duration=sc.dt))"
+)
+RUN = (
+    "import os, sys; import swarmnav.engine.driver as driver;"
+    "driver.simulate = lambda *a, **k: os._exit(0);"
+    "from swarmnav.cli.main import main;"
+    "sys.argv = ['swarmnav', 'run', 'paper', '-o', sys.argv[1], '-q']; main()"
 )
 IMPORT = "import swarmnav"
 FLOOR = (
@@ -79,14 +87,16 @@ def main() -> None:
         table = str(Path(folder) / "table.toml")
         floor = Path(folder) / "floor.py"  # a file: Numba caches only functions from files
         floor.write_text(FLOOR)
+        out = str(Path(folder) / "run")
         for code in (START, str(floor)):
             process_seconds(code)  # fills the Numba cache
         process_seconds(LOAD, table)
-        names = ("start", "import", "floor", "load")
+        names = ("start", "run", "import", "floor", "load")
         times: dict[str, dict[str, list[float]]] = {k: {"wall": [], "cpu": []} for k in names}
         for _ in range(args.repeats):
             for name, code, extra in (
                 ("start", START, ()),
+                ("run", RUN, (out,)),
                 ("import", IMPORT, ()),
                 ("floor", str(floor), ()),
                 ("load", LOAD, (table,)),
@@ -102,6 +112,7 @@ def main() -> None:
     }
     labels = {
         "start": "cached start (import, load the paper scenario, first step)",
+        "run": "swarmnav run paper, up to the simulation",
         "import": "import swarmnav",
         "floor": "floor (import Numba, one cached compiled call)",
         "load": f"load and check a {args.rows:,}-row swarm table (after the import)",
