@@ -182,6 +182,21 @@ def test_chunked_run_equals_one_chunk(monkeypatch):
     np.testing.assert_array_equal(whole.t_select, chunked.t_select)
 
 
+def test_one_frame_a_chunk_equals_one_chunk(monkeypatch):
+    """The frame budget of a chunk (a million followers hold 3 frames) changes nothing: here
+    every chunk holds one frame, ``record_every`` steps."""
+    scenario = sn.load_scenario("swarm1k").with_changes(duration=30.0)
+    whole = sn.simulate(scenario)
+    monkeypatch.setattr("swarmnav.engine.driver.CHUNK_FRAME_BYTES", 1)
+    chunked = sn.simulate(scenario)
+    assert np.any(whole.targets[1:] >= 0)
+    for name in ("positions", "velocities", "accel_peak_ratio", "t_select", "targets"):
+        np.testing.assert_array_equal(getattr(whole, name), getattr(chunked, name), name)
+    for name in ("components", "min_pair_distance", "algebraic_connectivity"):
+        np.testing.assert_array_equal(getattr(whole, name), getattr(chunked, name), name)
+    assert whole.violations == chunked.violations
+
+
 def test_leader_too_fast_breaks_a_guarantee_and_says_when():
     directions = [AXES[0], -AXES[0]]
     scenario = swarm_scenario(4, 5, directions, segment_time=10.0, speed_factor=3.0)

@@ -61,3 +61,26 @@ def test_thinned_result_keeps_every_per_frame_array_aligned(result):
         assert len(getattr(half, name)) == len(half.times), name
     np.testing.assert_array_equal(half.positions, result.positions[::2])
     np.testing.assert_array_equal(half.min_pair_distance, result.min_pair_distance[::2])
+
+
+def test_report_json_gives_each_follower_one_line(result, tmp_path):
+    sn.save_run(result, tmp_path, figures=False)
+    lines = (tmp_path / "report.json").read_text().splitlines()
+    entries = [json.loads(line.strip().rstrip(",")) for line in lines if '{"number": ' in line]
+    assert entries == result.report["followers"]
+    assert len(entries) == result.scenario.n
+
+
+def test_figures_of_a_streamed_run_read_at_most_the_byte_budget(result, tmp_path, monkeypatch):
+    from swarmnav.frames.store import HDF5Frames, frame_bytes
+    from swarmnav.results import run_files
+
+    agents = result.scenario.n + 1
+    streamed = sn.simulate(result.scenario, frames_to=HDF5Frames(tmp_path / "f.h5", agents))
+    frames = len(result.times)
+    monkeypatch.setattr(run_files, "PLOT_MAX_BYTES", frame_bytes(agents, 5))
+    few = run_files.thinned(streamed, max_frames=frames)
+    step = -(-frames // 5)
+    assert isinstance(few.positions, np.ndarray) and len(few.times) == len(range(0, frames, step))
+    np.testing.assert_array_equal(few.positions, result.positions[::step])
+    np.testing.assert_array_equal(few.accel_peak_ratio, result.accel_peak_ratio[::step])

@@ -10,7 +10,7 @@ import numba
 import numpy as np
 
 from ..frames.metrics import METRIC_NAMES, MetricsTracker, frame_metrics, scheduled
-from ..frames.store import FrameSink, MemoryFrames
+from ..frames.store import FrameSink, MemoryFrames, frame_bytes
 from ..method.guarantees import PER_FOLLOWER
 from ..method.parameters import RHO
 from ..method.selection_compiled import NO_TARGET
@@ -27,6 +27,9 @@ ProgressCallback = Callable[[int, int], None]
 
 CHUNK_SECONDS = 0.1
 """Target wall time of one compiled chunk: short enough for a live progress bar."""
+CHUNK_FRAME_BYTES = 256 * 2**20
+"""Most bytes of recorded frames one chunk holds before they go to the sink (at least one
+frame): a million followers record 3 frames a chunk."""
 PARALLEL_THRESHOLD = 2000
 """Followers updated per step from which the update runs on all threads (below, one
 thread): in the ideal loop the followers with a target (a resting follower costs nothing),
@@ -76,8 +79,9 @@ def simulate(
     metrics: list[dict[str, np.ndarray]] = []
     tracker = MetricsTracker(table[:, RHO])
     begin, chunk, recorded = 0, 1000, 0
+    most = max(1, CHUNK_FRAME_BYTES // frame_bytes(len(table), 1)) * scenario.record_every
     while begin <= total:
-        end = min(total + 1, begin + chunk)
+        end = min(total + 1, begin + min(chunk, most))
         frames = _frame_buffers(
             frames_between(begin, end, total, scenario.record_every), len(table)
         )
