@@ -23,6 +23,7 @@ NOT_EXECUTED = {
     "make paper": "builds a virtual environment and runs the whole paper experiment",
     "make test": "runs this whole test suite",
     "python benchmarks/bench_scale.py": "times swarms of up to 100,000 followers (minutes)",
+    "python benchmarks/bench_scale.py --million": "runs a million followers (minutes)",
     "python benchmarks/bench_engine.py": "times the NumPy reference engine (about 30 s)",
     "python benchmarks/bench_metrics.py": "times the swarm metrics on swarms of up to 100,000",
     "python benchmarks/bench_startup.py": "times cold and cached start-up in fresh processes",
