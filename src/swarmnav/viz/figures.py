@@ -203,7 +203,7 @@ def plot_trajectories(result: SimulationResult, ax: Axes | None = None) -> Figur
     return fig
 
 
-def _ends_and_ticks(result: SimulationResult, ax: Axes, colors: list) -> None:
+def _ends_and_ticks(result: SimulationResult, ax: Axes, colors: np.ndarray) -> None:
     """End squares of the followers drawn as lines and of the leader, and the leader's position
     at each manoeuvre, labelled."""
     p = result.positions
