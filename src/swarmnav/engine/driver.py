@@ -11,7 +11,7 @@ import numba
 import numpy as np
 
 from ..frames.metrics import METRIC_NAMES, MetricsTracker, frame_metrics, scheduled
-from ..frames.store import FrameSink, MemoryFrames
+from ..frames.store import FrameSink, MemoryFrames, frame_bytes
 from ..method.guarantees import PER_FOLLOWER
 from ..method.imperfections import vanish_times
 from ..method.parameters import RHO
@@ -29,12 +29,17 @@ ProgressCallback = Callable[[int, int], None]
 
 CHUNK_SECONDS = 0.1
 """Target wall time of one compiled chunk: short enough for a live progress bar."""
+CHUNK_FRAME_BYTES = 256 * 2**20
+"""Most bytes of recorded frames one chunk holds before they go to the sink (at least one
+frame): a million followers record 3 frames a chunk."""
 PARALLEL_THRESHOLD = 2000
-"""Followers from which the per-follower update runs on all threads (below, one thread)."""
+"""Followers updated per step from which the update runs on all threads (below, one
+thread): in the ideal loop the followers with a target (a resting follower costs nothing),
+with imperfect robots every follower."""
 
 
 def use_threads(n_followers: int) -> bool:
-    """Whether a swarm this large runs its per-follower update on all of Numba's threads."""
+    """Whether updating this many followers per step is worth all of Numba's threads."""
     return n_followers >= PARALLEL_THRESHOLD and numba.get_num_threads() > 1
 
 
@@ -48,8 +53,9 @@ def simulate(
 ) -> SimulationResult:
     """Simulate ``scenario`` with the compiled engine; see :class:`SimulationResult`.
 
-    ``parallel`` forces the threaded (True) or serial (False) update; by default it is used
-    from :data:`PARALLEL_THRESHOLD` followers on. Both give bitwise the same result.
+    ``parallel`` forces the threaded (True) or serial (False) update; by default it is used,
+    chunk by chunk, from :data:`PARALLEL_THRESHOLD` followers updated per step on. Both give
+    bitwise the same result.
     ``targets`` (shape (n + 1,), 0 the leader, -1 none) starts followers already following
     those targets, selected at t = 0 (for instance the tree of
     :func:`swarmnav.method.placement.placement_tree`); by default every follower starts at rest.
@@ -72,21 +78,24 @@ def simulate(
         state.target[0] = NO_TARGET
         state.t_select[state.target >= 0] = 0.0
     total = scenario.steps
-    threaded = use_threads(scenario.n) if parallel is None else parallel
     scratch = _scratch(len(table))
     sink = MemoryFrames() if frames_to is None else frames_to
     metrics: list[dict[str, np.ndarray]] = []
     tracker = MetricsTracker(table[:, RHO])
     begin, chunk, recorded = 0, 1000, 0
+    most = max(1, CHUNK_FRAME_BYTES // frame_bytes(len(table), 1)) * scenario.record_every
     while begin <= total:
-        end = min(total + 1, begin + chunk)
+        end = min(total + 1, begin + min(chunk, most))
         frames = _frame_buffers(
             frames_between(begin, end, total, scenario.record_every), len(table)
         )
         tick = time.perf_counter()
         if isinstance(state, RobotState):
+            threaded = use_threads(scenario.n) if parallel is None else parallel
             advance_robots(scenario, table, state, frames, begin, end, threaded)
         else:
+            movers = int(np.count_nonzero(state.target[1:] >= 0))
+            threaded = use_threads(movers) if parallel is None else parallel
             _advance(scenario, table, state, frames, scratch, begin, end, threaded)
         metrics.append(chunk_metrics(scenario, state, frames, recorded, tracker))
         if origin.any():
@@ -175,14 +184,19 @@ def _advance(
 
 
 def _scratch(n_agents: int) -> tuple[np.ndarray, ...]:
-    """Work arrays of target selection: earliest crossing, best candidate and its key, the
-    followers touched this step and their count."""
+    """Work arrays of target selection (earliest crossing, best candidate and its key, the
+    followers touched this step and their count), then the spanning tree of the last
+    connectivity search (parent, and children as compressed rows; none yet), kept across
+    chunks so that a chunk does not start with a search of the whole swarm."""
     return (
         np.full(n_agents, np.inf),
         np.full(n_agents, NO_TARGET, dtype=np.int64),
         np.zeros(n_agents, dtype=np.uint64),
         np.zeros(n_agents, dtype=np.int64),
         np.zeros(1, dtype=np.int64),
+        np.full(n_agents, -1, dtype=np.int64),
+        np.zeros(n_agents + 1, dtype=np.int64),
+        np.zeros(n_agents, dtype=np.int64),
     )
 
 

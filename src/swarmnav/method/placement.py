@@ -13,9 +13,9 @@ the followers that cannot be reached from the leader along "is in the band of" l
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 from numba import njit
@@ -83,25 +83,14 @@ def band_unreachable(
     "is in the band of" links: ``j -> i`` when ``rho''_i < |x_j - x_i| < rho'_i``.
 
     Only an agent in a follower's band can start it (by leaving the band as it moves), so a
-    follower not reached this way may never select a target. O(n log n) with a KD-tree.
+    follower not reached this way may never select a target. O(n): a breadth-first search
+    on a hash grid with cells of the largest ``rho'``.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import breadth_first_order
-    from scipy.spatial import cKDTree
-
     positions = _relative(positions)
     table = parameter_table(followers) if table is None else table
-    first, second, d = _close_pairs(cKDTree(positions), float(table[1:, OUTER].max()))
-    sources, sinks = [], []
-    for me, other in ((first, second), (second, first)):
-        band = (me > 0) & (d > table[me, INNER]) & (d < table[me, OUTER])
-        sources.append(other[band])
-        sinks.append(me[band])
-    src, dst = np.concatenate(sources), np.concatenate(sinks)
-    n_agents = len(positions)
-    links = coo_matrix((np.ones(len(src)), (src, dst)), shape=(n_agents, n_agents)).tocsr()
-    reached = np.zeros(n_agents, dtype=bool)
-    reached[breadth_first_order(links, 0, directed=True, return_predecessors=False)] = True
+    reached = _band_reached(
+        np.ascontiguousarray(positions), table[:, INNER], table[:, OUTER], table[1:, OUTER].max()
+    )
     return [int(i) for i in np.flatnonzero(~reached)]
 
 
@@ -123,40 +112,33 @@ def _relative(positions: np.ndarray) -> np.ndarray:
     return positions - positions[0]
 
 
-def _close_pairs(tree: Any, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Agent pairs ``(a, b)`` closer than ``radius`` (m), and their distances."""
-    pairs = tree.query_pairs(radius, output_type="ndarray")
-    a, b = pairs[:, 0], pairs[:, 1]
-    return a, b, np.linalg.norm(tree.data[a] - tree.data[b], axis=1)
-
-
 @njit(cache=True)
 def _bands(pos, inner, outer, inv_cell):
     """One sweep of a hash grid with cells of the largest ``rho'``: per agent, whether some
     other agent lies in its band ``rho'' < r < rho'``; whether the leader lies in a follower's
     band; and the nearest other agent within one cell size (distance, m, and index, the lowest
-    on ties; ``inf`` and -1 when there is none)."""
+    on ties; ``inf`` and -1 when there is none). Agents are swept in bucket order, reading
+    positions gathered in that order."""
     count = len(pos)
     starts, items, mask = grid.build(pos, np.arange(count), inv_cell)
+    near = grid.gather(pos, items)
     reach2 = (1.0 / inv_cell) ** 2
     in_band = np.zeros(count, dtype=np.bool_)
     nearest_d = np.full(count, np.inf)
     nearest = np.full(count, -1, dtype=np.int64)
     leader_in_a_band = False
     seen = np.empty(27, dtype=np.int64)
-    for i in range(count):
-        cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+    for a in range(count):
+        i = items[a]
+        xi, yi, zi = near[a, 0], near[a, 1], near[a, 2]
+        cx, cy, cz = grid.cell_of(xi, yi, zi, inv_cell)
         for v in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, seen)):
             b = seen[v]
             for k in range(starts[b], starts[b + 1]):
                 j = items[k]
                 if j == i:
                     continue
-                d2 = (
-                    (pos[j, 0] - pos[i, 0]) ** 2
-                    + (pos[j, 1] - pos[i, 1]) ** 2
-                    + (pos[j, 2] - pos[i, 2]) ** 2
-                )
+                d2 = (near[k, 0] - xi) ** 2 + (near[k, 1] - yi) ** 2 + (near[k, 2] - zi) ** 2
                 if d2 > reach2:
                     continue
                 d = math.sqrt(d2)
@@ -166,6 +148,42 @@ def _bands(pos, inner, outer, inv_cell):
                     in_band[i] = True
                     leader_in_a_band = leader_in_a_band or j == 0
     return in_band, leader_in_a_band, nearest_d, nearest
+
+
+@njit(cache=True)
+def _band_reached(pos, inner, outer, reach):
+    """Per agent, whether the leader reaches it along "is in the band of" links (a
+    breadth-first search over a hash grid with cells of ``reach`` = the largest ``rho'``)."""
+    count = len(pos)
+    inv_cell = 1.0 / reach
+    starts, items, mask = grid.build(pos, np.arange(count), inv_cell)
+    near = grid.gather(pos, items)
+    reached = np.zeros(count, dtype=np.bool_)
+    reached[0] = True
+    queue = np.empty(count, dtype=np.int64)
+    queue[0] = 0
+    head, tail = 0, 1
+    seen = np.empty(27, dtype=np.int64)
+    while head < tail:
+        j = queue[head]
+        head += 1
+        cx, cy, cz = grid.cell_of(pos[j, 0], pos[j, 1], pos[j, 2], inv_cell)
+        for v in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, seen)):
+            b = seen[v]
+            for k in range(starts[b], starts[b + 1]):
+                i = items[k]
+                if reached[i]:
+                    continue
+                d = math.sqrt(
+                    (pos[j, 0] - near[k, 0]) ** 2
+                    + (pos[j, 1] - near[k, 1]) ** 2
+                    + (pos[j, 2] - near[k, 2]) ** 2
+                )
+                if inner[i] < d < outer[i]:
+                    reached[i] = True
+                    queue[tail] = i
+                    tail += 1
+    return reached
 
 
 def _nearest_beyond(positions: np.ndarray, agents: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -290,13 +308,28 @@ def _insert(pos, i, inv_cell, mask, heads, after):
     heads[b] = i
 
 
+NEAR_FIRST = np.array(
+    sorted(itertools.product((-1, 0, 1), repeat=3), key=lambda o: sum(map(abs, o))),
+    dtype=np.int64,
+)
+"""The 27 cell offsets around a cell, its own first, then faces, edges and corners: a
+placement that fails mostly fails on a near neighbour, found first this way."""
+
+
 @njit(cache=True)
 def _fits(pos, i, exclusion, inv_cell, mask, heads, after):
     """Whether follower ``i`` at ``pos[i]`` has no agent in its inner sphere and sits in
-    no placed follower's (both widened by the margin)."""
+    no placed follower's (both widened by the margin). A conflict lies within the cell size
+    (the largest such sphere), so cells farther than that from ``pos[i]`` are skipped."""
     cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+    fx = pos[i, 0] * inv_cell - cx
+    fy = pos[i, 1] * inv_cell - cy
+    fz = pos[i, 2] * inv_cell - cz
     for q in range(27):
-        j = heads[grid.neighbour_bucket(cx, cy, cz, q, mask)]
+        ox, oy, oz = NEAR_FIRST[q, 0], NEAR_FIRST[q, 1], NEAR_FIRST[q, 2]
+        if _cell_gap(fx, ox) + _cell_gap(fy, oy) + _cell_gap(fz, oz) > 1.0 + 1e-6:
+            continue
+        j = heads[grid.bucket(cx + ox, cy + oy, cz + oz, mask)]
         while j >= 0:
             dx = pos[i, 0] - pos[j, 0]
             dy = pos[i, 1] - pos[j, 1]
@@ -306,6 +339,16 @@ def _fits(pos, i, exclusion, inv_cell, mask, heads, after):
                 return False
             j = after[j]
     return True
+
+
+@njit(cache=True, inline="always")
+def _cell_gap(fraction, offset):
+    """Squared distance, in cell sizes, from a point at ``fraction`` (0..1) across its cell
+    to the neighbouring cell at ``offset`` (-1, 0 or 1) along one axis."""
+    if offset == 0:
+        return 0.0
+    gap = fraction if offset < 0 else 1.0 - fraction
+    return gap * gap
 
 
 def _unreachable_from_leader(positions: np.ndarray, table: np.ndarray) -> list[int]:
