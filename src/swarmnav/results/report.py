@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -274,6 +275,11 @@ def _follower_entries(
             entry["parameters"] = {name: getattr(follower, name) for name in PARAMETER_NAMES}
             entry["gains"] = vars(follower.gains)
     return entries
+
+
+def _number(value: float) -> float | None:
+    """``value`` as a JSON number, None where it is not finite."""
+    return None if not math.isfinite(value) else float(value)
 
 
 def _numbers(values: np.ndarray) -> list[float | None]:
