@@ -7,13 +7,19 @@ BIN := $(VENV)/bin
 $(BIN)/swarmnav: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e .
+	touch $@
+
+# The test extras, and the flight extra (crazyflow: JAX and MuJoCo, about 270 MB) that the
+# flight tests need.
+$(VENV)/.extras: $(BIN)/swarmnav
 	$(BIN)/pip install --quiet -e '.[test,flight]'
 	touch $@
 
 paper: $(BIN)/swarmnav
 	$(BIN)/swarmnav run paper --out results/paper
 
-test: $(BIN)/swarmnav chromium
+test: $(VENV)/.extras chromium
 	$(BIN)/python -m pytest
 
 # The viewer's browser test needs Debian's chromium: installed here when missing and we are
@@ -38,11 +44,11 @@ bench: $(BIN)/swarmnav
 # method and engine modules listed in mutation/cosmic-ray.toml, runs each mutant's tests with
 # Numba's JIT off and prints the score per module; docs/mutation.md has the survivors.
 MUTATE_JOBS ?= 2
-mutate: $(BIN)/swarmnav
+mutate: $(VENV)/.extras
 	$(BIN)/pip install --quiet -e '.[mutate]'
 	bash mutation/run.sh $(BIN) build/mutate $(MUTATE_JOBS)
 
-lint: $(BIN)/swarmnav
+lint: $(VENV)/.extras
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
