@@ -437,3 +437,24 @@ def test_imperfect_ratio_figures_mark_both_maxima(imperfect_result, result, name
     ideal = plots.FIGURES[name](result, None).axes[0]  # ideal robots: the paper's figure
     assert _maxima_markers(ideal) == []
     assert "max, commanded" not in {t.get_text() for t in ideal.get_legend().get_texts()}
+
+
+def test_the_least_pair_distance_figure_shows_the_metric_and_the_distance_d():
+    from swarmnav.frames.metrics import result_metrics
+    from swarmnav.scenario.scenario import scenario_dict, scenario_from_dict
+
+    data, _ = scenario_dict("paper")
+    data["simulation"]["duration"] = 5.0
+    data["avoidance"] = {"distance": 0.3}
+    result = sn.simulate(scenario_from_dict(data, "paper"))
+    assert list(plots.figures_of(result)) == [*NAMES, "min_pair_distance"]
+    ax = plots.plot_min_pair_distance(result).axes[0]
+    curve, bound = ax.get_lines()[:2]
+    gaps = result_metrics(result)["min_pair_distance"]
+    np.testing.assert_array_equal(curve.get_ydata(), gaps[np.isfinite(gaps)])
+    assert bound.get_linestyle() == "--" and list(bound.get_ydata()) == [0.3, 0.3]
+    assert "D = 0.3 m" in [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def test_a_run_without_avoidance_has_no_least_pair_distance_figure(result):
+    assert plots.figures_of(result) is plots.FIGURES

@@ -107,7 +107,7 @@ class SimulationResult:
         return build_report(self)
 
     def plot(self) -> dict[str, Any]:
-        """Every figure (:data:`swarmnav.viz.figures.FIGURES`), as matplotlib Figures by name."""
+        """Every figure (:func:`swarmnav.viz.figures.figures_of`), as matplotlib Figures by name."""
         from ..viz.figures import plot_all
 
         return plot_all(self)

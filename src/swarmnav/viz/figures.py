@@ -377,6 +377,31 @@ def plot_swarm_metrics(result: SimulationResult, ax: Axes | None = None) -> Figu
     return fig
 
 
+def plot_min_pair_distance(result: SimulationResult, ax: Axes | None = None) -> Figure:
+    """The smallest distance (m) between any two agents, leader included, at each frame where
+    it was evaluated, against time (s), with the avoidance distance ``D`` of the scenario's
+    ``[avoidance]`` dashed (no two agents closer than it). See
+    :mod:`swarmnav.frames.metrics` for the metric and :data:`AVOIDANCE_FIGURES`."""
+    from ..frames.metrics import result_metrics
+
+    fig, ax = _axes(ax)
+    gaps = result_metrics(result)["min_pair_distance"]
+    evaluated = np.isfinite(gaps)
+    times = np.asarray(result.times)[evaluated]
+    ax.plot(times, gaps[evaluated], color="tab:blue", lw=1.2, label="least pair distance")
+    spec = result.scenario.avoidance
+    if spec is not None:
+        label = f"D = {spec.distance:.3g} m"
+        ax.axhline(spec.distance, color="black", ls="--", lw=1.0, label=label)
+    top = max([spec.distance if spec is not None else 0.0, *gaps[evaluated]], default=1.0)
+    ax.set_ylim(bottom=0.0, top=1.1 * top if top > 0.0 else 1.0)
+    ax.set_ylabel("distance [m]")
+    ax.set_title("Least distance between two agents", fontsize="medium")
+    _time_axis(result, ax)
+    ax.legend(loc="upper right", fontsize="small")
+    return fig
+
+
 def _shade(ax: Axes, times: np.ndarray, where: np.ndarray) -> None:
     """Shade the frames where ``where`` holds (each until the next frame) in light red."""
     ax.fill_between(
@@ -417,30 +442,42 @@ FILE_STEMS = {
     "target_tree": "fig7_target_tree",
 }
 """Figure name -> file name without extension."""
+AVOIDANCE_FIGURES: dict[str, PlotFunction] = {"min_pair_distance": plot_min_pair_distance}
+"""The figures of a scenario with ``[avoidance]`` only, after :data:`FIGURES`."""
+FILE_STEMS["min_pair_distance"] = "fig8_min_pair_distance"
+
+
+def figures_of(result: SimulationResult) -> dict[str, PlotFunction]:
+    """The figures of ``result``: :data:`FIGURES`, and :data:`AVOIDANCE_FIGURES` when its
+    scenario has ``[avoidance]``."""
+    if result.scenario.avoidance is None:
+        return FIGURES
+    return {**FIGURES, **AVOIDANCE_FIGURES}
 
 
 def plot_all(result: SimulationResult) -> dict[str, Figure]:
-    """Every figure of :data:`FIGURES`, by name (what ``SimulationResult.plot()`` returns)."""
-    return {name: plot(result, None) for name, plot in FIGURES.items()}
+    """Every figure of :func:`figures_of`, by name (what ``SimulationResult.plot()`` returns)."""
+    return {name: plot(result, None) for name, plot in figures_of(result).items()}
 
 
 def write_figures(
     result: SimulationResult, out_dir: str | os.PathLike[str], fmt: str = "png", dpi: int = 150
 ) -> list[Path]:
-    """Write every figure of :data:`FIGURES` into ``out_dir`` as ``<stem>.<fmt>``
-    (:data:`FILE_STEMS`: ``fig5a_trajectories`` ... ``fig6_swarm_metrics``).
+    """Write every figure of :func:`figures_of` into ``out_dir`` as ``<stem>.<fmt>``
+    (:data:`FILE_STEMS`: ``fig5a_trajectories`` ... ``fig7_target_tree``, and with
+    ``[avoidance]`` ``fig8_min_pair_distance``).
 
     ``fmt`` is ``png``, ``svg`` or ``pdf``; ``dpi`` applies to raster output. ``out_dir`` is
     created if missing. Each file is written under a temporary name in ``out_dir`` and then
     renamed over the final one, so no half-written figure ever exists. Returns the paths in
-    :data:`FIGURES` order.
+    :func:`figures_of` order.
     """
     if fmt not in FORMATS:
         raise ValueError(f"fmt must be one of {', '.join(FORMATS)}, not {fmt!r}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, plot in FIGURES.items():
+    for name, plot in figures_of(result).items():
         path = out / f"{FILE_STEMS[name]}.{fmt}"
         fig = plot(result, None)
         try:
