@@ -18,13 +18,17 @@ NOISY = {"noise": 0.02, "delay": 0.04, "dropout": 0.05}
 """Sensing of the noisy run: the delay is two ticks at 50 Hz."""
 
 
-def paper_at_50_hz(sensing: dict | None = None, duration: float = 200.0) -> sn.Scenario:
+def paper_at_50_hz(
+    sensing: dict | None = None, duration: float = 200.0, avoidance: dict | None = None
+) -> sn.Scenario:
     """The paper scenario with commands at 50 Hz (dt = 0.01 s: two steps a tick)."""
     data, source = scenario_dict("paper")
     data["simulation"].update(dt=0.01, duration=duration, record_every=2)
     data["control"] = {"rate": 50}
     if sensing:
         data["sensing"] = sensing
+    if avoidance:
+        data["avoidance"] = avoidance
     return scenario_from_dict(data, source)
 
 
@@ -61,6 +65,43 @@ def test_bank_agrees_with_the_engine_on_the_paper_scenario(sensing):
     np.testing.assert_allclose(bank.lost_time, engine.lost_target_time, rtol=0, atol=1e-9)
     if sensing:
         assert engine.lost_target_time.max() > 0  # dropout made followers lose their target
+
+
+def test_bank_with_avoidance_filters_as_the_engine_on_the_paper_scenario():
+    scenario = paper_at_50_hz(avoidance={"distance": 0.3})
+    engine = sn.simulate(scenario)
+    bank = sn.FollowerBank.from_scenario(scenario)
+    positions = fly_bank(scenario, bank)
+    np.testing.assert_array_equal(bank.target, engine.targets)
+    np.testing.assert_allclose(bank.t_select, engine.t_select, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(positions, engine.positions - scenario.positions[0], atol=1e-9)
+    active = engine.avoidance_followers[1:, 0] > 0  # seconds each filter acted
+    assert active.any()  # the filter acted: the comparison has teeth
+    plain = scenario.with_changes(avoidance=None)
+    unfiltered = fly_bank(plain, sn.FollowerBank.from_scenario(plain))
+    assert np.abs(unfiltered - positions).max() > 1e-3
+    gaps = np.linalg.norm(positions[:, :, None] - positions[:, None, :], axis=-1)
+    gaps[:, np.arange(scenario.n + 1), np.arange(scenario.n + 1)] = np.inf
+    assert gaps.min() >= 0.3 * (1 - 1e-6)
+
+
+def test_bank_keeps_its_followers_out_of_an_obstacle_of_the_scenario_as_the_engine():
+    ideal = sn.simulate(paper_at_50_hz(duration=30.0))
+    moved = np.linalg.norm(ideal.positions[-1] - ideal.positions[0], axis=1)
+    who = int(np.argmax(moved[1:])) + 1  # a ball where this follower is at 20 s
+    centre = ideal.positions[np.searchsorted(ideal.times, 20.0), who]
+    data, source = scenario_dict("paper")
+    data["simulation"].update(dt=0.01, duration=30.0, record_every=2)
+    data["control"] = {"rate": 50}
+    data["avoidance"] = {"distance": 0.2}
+    data["obstacles"] = [{"shape": "sphere", "center": centre.tolist(), "radius": 0.3}]
+    scenario = scenario_from_dict(data, source)
+    engine = sn.simulate(scenario)
+    positions = fly_bank(scenario, sn.FollowerBank.from_scenario(scenario))
+    np.testing.assert_allclose(positions, engine.positions - scenario.positions[0], atol=1e-9)
+    clearance = np.linalg.norm(positions + scenario.positions[0] - centre, axis=2) - 0.3
+    assert clearance[:, 1:].min() >= 0.2 * (1 - 1e-9)
+    assert np.linalg.norm(ideal.positions[:, who] - centre, axis=1).min() == 0.0
 
 
 def sensed_by(robot: int, hist: list[np.ndarray], tick: int, bank: sn.FollowerBank) -> dict:

@@ -7,7 +7,9 @@ resting follower is offered the agents near it through the loop's own crossing t
 (:func:`swarmnav.engine.robot_loop._consider`), and the law or the lost-target behaviour runs
 in the loop's own tick (:data:`swarmnav.engine.robot_loop.tick_serial`). Its commands are
 therefore those of :class:`swarmnav.method.controller.FollowerController`, one per robot, and
-those of the engine at the same control rate.
+those of the engine at the same control rate. With ``avoidance`` each command goes through the
+loop's safety filter (:func:`swarmnav.engine.avoidance.filter_follower`) on a grid of the
+agents built at the tick, as in the engine.
 
 The caller's robots move as they will between ticks, resting ones too, so every agent may
 cross a sphere: an agent is offered again only once its own path, plus the farthest any
@@ -23,6 +25,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike
 
+from ..method.avoidance import OBSTACLE_COLUMNS, Avoidance
+from ..method.avoidance_compiled import CONSTRAINTS
 from ..method.imperfections import LOST_TARGET_MODES
 from ..method.parameters import (
     GAINS,
@@ -35,6 +39,17 @@ from ..method.parameters import (
 from ..method.selection_compiled import NO_TARGET
 from ..scenario.scenario import Scenario
 from ..util import grid
+from .avoidance import (
+    ACTIVE,
+    BAND_LEFT_TIME,
+    DISTANCE,
+    FIRST_ACTIVE,
+    FLAG_COLUMNS,
+    FOLLOWER_COLUMNS,
+    REACH,
+    existing_agents,
+    moving_followers,
+)
 from .loop import GAP_SAFETY, compiled_variant
 from .robot_loop import NOISE_REACH, _consider, _sphere_gap, sensing_cell, tick_serial
 
@@ -135,15 +150,19 @@ def _select_resting(table, sensing, hist, k, pos, target, best, budget):
         mark_path[j], mark_drift[j] = path[oldest, j], drift[oldest]
 
 
-def _bank_tick(table, sensing, control, hist, k, pos, state, cmd, best, budget):
+def _bank_tick(table, sensing, control, hist, k, pos, state, cmd, best, budget, avoid):
     """Tick ``k`` of a bank: ``pos`` (shape (n + 1, 3), m) into the ring ``hist``, selection
     for the resting followers (:func:`_select_resting`), then the law or the lost-target
-    behaviour (:data:`~swarmnav.engine.robot_loop.tick_serial`) writing ``cmd`` (m/s).
+    behaviour (:data:`~swarmnav.engine.robot_loop.tick_serial`) writing ``cmd`` (m/s), through
+    the safety filter when ``avoid`` is on (:func:`_filter_cells`).
     ``state`` is ``(target, t_select, u_prime, halted, exists, last_d, last_own, lost_since,
     lost_time, max_cmd_speed2, max_cmd_accel2)``; ``control`` as for the loop's tick, with
-    one step per tick. Returns how many followers selected a target."""
+    one step per tick; ``avoid`` ``(on, params, obstacles, rows, follower_mon, flags,
+    moving)`` as the loop's (:mod:`swarmnav.engine.avoidance`). Returns how many followers
+    selected a target."""
     (target, t_select, u_prime, halted, exists, last_d, last_own, lost_since, lost_time,
      max_cmd_speed2, max_cmd_accel2) = state  # fmt: skip
+    on, params, obstacles, rows, follower_mon, flags, moving = avoid
     hist[k % hist.shape[0]] = pos
     resting = 0
     for i in range(1, pos.shape[0]):
@@ -152,28 +171,61 @@ def _bank_tick(table, sensing, control, hist, k, pos, state, cmd, best, budget):
         _add_paths(hist, k, target, budget[0], budget[1])
         if k >= 1:
             select_resting(table, sensing, hist, k, pos, target, best, budget)
-    moving, cells, params, obstacles, rows, follower_mon, flags = _no_avoidance()
+    cells = _no_cells()
+    if on:
+        moving_followers(target, exists, halted, moving)
+        cells = _filter_cells(table, sensing, hist, pos, exists, params)
     return tick_serial(
         table, sensing, control, hist, k, k * control[1], target, t_select, u_prime, halted,
         exists, last_d, last_own, lost_since, lost_time, cmd, max_cmd_speed2, max_cmd_accel2,
-        best[0], best[1], False, moving, cells, params, obstacles, rows, follower_mon, flags,
+        best[0], best[1], on, moving, cells, params, obstacles, rows, follower_mon, flags,
     )  # fmt: skip
 
 
 @njit(cache=True)
-def _no_avoidance():
-    """The arguments of the loop's tick that a bank does not use: no safety filter (moving,
-    cells, params, obstacles, rows, follower monitors, flags; see
-    :mod:`swarmnav.engine.avoidance`)."""
-    cells = (np.zeros(17, dtype=np.int64), np.zeros(0, dtype=np.int64), np.int64(15), 1.0)
+def _filter_cells(table, sensing, hist, pos, exists, params):
+    """The grid of the existing agents at ``pos`` for the safety filter, ``(starts, items,
+    mask, inv_cell)``: every agent that a follower may sense within the filter's reach
+    (delayed, noisy) lies in the 27 cells around it, for no agent's position in the ring
+    ``hist`` lies farther than the ring's spread from its ``pos``."""
+    rho_max, noise_max = 0.0, 0.0
+    for i in range(1, pos.shape[0]):
+        rho_max = max(rho_max, table[i, RHO])
+        noise_max = max(noise_max, sensing[0][i])
+    reach = min(rho_max, params[REACH])
+    cell = max(sensing_cell(reach, _spread(hist, pos), 1, 1.0, noise_max), params[DISTANCE])
+    inv_cell = 1.0 / cell
+    starts, items, mask = grid.build(pos, existing_agents(exists), inv_cell)
+    return starts, items, mask, inv_cell
+
+
+@njit(cache=True)
+def _no_cells():
+    """An empty grid, for a bank without the safety filter."""
+    return np.zeros(17, dtype=np.int64), np.zeros(0, dtype=np.int64), np.int64(15), 1.0
+
+
+def filter_arrays(avoidance: Avoidance | None, bound: float, n_agents: int) -> tuple:
+    """The safety filter's settings and work space for a bank (``avoid`` of
+    :func:`_bank_tick`): off, of no size, when ``avoidance`` is None; ``bound`` (m/s) is the
+    filter's speed bound ``U_leader``."""
+    on = avoidance is not None
+    params = np.zeros(4)
+    obstacles = np.zeros((0, OBSTACLE_COLUMNS))
+    if avoidance is not None:
+        distance, horizon = avoidance.distance, avoidance.horizon
+        params[:] = (distance, avoidance.gamma, distance + 2 * bound * horizon, bound)
+        obstacles = avoidance.rows()
+    follower_mon = np.zeros((n_agents, len(FOLLOWER_COLUMNS)))
+    follower_mon[:, [FIRST_ACTIVE, BAND_LEFT_TIME]] = np.inf
     return (
-        np.zeros(1, dtype=np.bool_),
-        cells,
-        np.zeros(4),
-        np.zeros((0, 11)),
-        np.zeros((1, 1, 7)),
-        np.zeros((1, 6)),
-        np.zeros((1, 5), dtype=np.bool_),
+        on,
+        params,
+        obstacles,
+        np.zeros((n_agents if on else 1, CONSTRAINTS, 7)),
+        follower_mon,
+        np.zeros((n_agents, len(FLAG_COLUMNS)), dtype=np.bool_),
+        np.zeros(n_agents, dtype=np.bool_),
     )
 
 
@@ -230,6 +282,10 @@ class FollowerBank:
         Probability that a detection is missed in a tick (``[sensing] dropout``).
     on_lost_target : {"stop", "hold"}, lost_timeout : float
         What a follower does when it does not sense its target (``[control]``).
+    avoidance : Avoidance or None
+        The safety filter's distance ``D``, horizon and obstacles (a scenario's
+        ``[avoidance]`` and ``[[obstacles]]``): every command is filtered as in the engine,
+        from what the follower senses, with the speed bound ``U_leader`` of the followers.
 
     Each :meth:`step` takes every agent's true position (row 0 the leader) and returns the
     followers' velocity commands, shape (n, 3), m/s, in the frame of the positions ("up" is
@@ -252,6 +308,7 @@ class FollowerBank:
         dropout: float = 0.0,
         on_lost_target: str = "stop",
         lost_timeout: float = 1.0,
+        avoidance: Avoidance | None = None,
         _period: float | None = None,
     ) -> None:
         followers = tuple(followers)
@@ -267,6 +324,8 @@ class FollowerBank:
             raise ValueError(f"lost_timeout must be finite and >= 0 s (got {lost_timeout!r})")
         if not (0.0 <= dropout < 1.0):
             raise ValueError(f"dropout must be in [0, 1) (got {dropout!r})")
+        if avoidance is not None and not isinstance(avoidance, Avoidance):
+            raise ValueError(f"avoidance must be an Avoidance or None (got {avoidance!r})")
         if not (isinstance(seed, (int, np.integer)) and 0 <= seed < 2**63):
             raise ValueError(f"seed must be an integer in [0, 2**63) (got {seed!r})")
         n = len(followers)
@@ -286,6 +345,8 @@ class FollowerBank:
         self._budget: tuple | None = None
         self._advance = bank_tick
         n_agents = n + 1
+        self.avoidance = avoidance
+        self._avoid = filter_arrays(avoidance, bound, n_agents)
         self.target = np.full(n_agents, NO_TARGET, dtype=np.int64)
         self.t_select = np.full(n_agents, np.nan)
         self.u_prime = np.zeros(n_agents)
@@ -306,8 +367,9 @@ class FollowerBank:
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, rate: float | None = None) -> FollowerBank:
-        """The bank of ``scenario``'s followers, with its gains, seed, ``[sensing]`` model and
-        lost-target behaviour, at ``rate`` (Hz; default its ``[control] rate``, or 1 / dt)."""
+        """The bank of ``scenario``'s followers, with its gains, seed, ``[sensing]`` model,
+        lost-target behaviour and ``[avoidance]`` (with its obstacles), at ``rate`` (Hz;
+        default its ``[control] rate``, or 1 / dt)."""
         imp = scenario.imperfections
         n = scenario.n
         period = None
@@ -324,6 +386,7 @@ class FollowerBank:
             dropout=imp.dropout,
             on_lost_target=imp.on_lost_target,
             lost_timeout=imp.lost_timeout,
+            avoidance=scenario.avoidance,
             _period=period,
         )
 
@@ -341,6 +404,12 @@ class FollowerBank:
     def lost(self) -> np.ndarray:
         """Per follower (shape (n,)): whether it did not sense its target at the last tick."""
         return np.isfinite(self.lost_since[1:])
+
+    @property
+    def filter_active(self) -> np.ndarray:
+        """Per follower (shape (n,)): whether the safety filter changed its command at the last
+        tick (never without ``avoidance``)."""
+        return self._avoid[5][1:, ACTIVE].copy()
 
     @property
     def max_command_speed_ratio(self) -> np.ndarray:
@@ -381,7 +450,7 @@ class FollowerBank:
             self._start(pos)
         self._advance(
             self.table, self._sensing, self._control, self._hist, self.tick, pos, self._state,
-            self._cmd, self._best, self._budget,
+            self._cmd, self._best, self._budget, self._avoid,
         )  # fmt: skip
         self.tick += 1
         return self._cmd[1:].copy()
