@@ -39,19 +39,10 @@ from ..method.parameters import (
 from ..method.selection_compiled import NO_TARGET
 from ..scenario.scenario import Scenario
 from ..util import grid
-from .avoidance import (
-    ACTIVE,
-    BAND_LEFT_TIME,
-    DISTANCE,
-    FIRST_ACTIVE,
-    FLAG_COLUMNS,
-    FOLLOWER_COLUMNS,
-    REACH,
-    existing_agents,
-    moving_followers,
-)
+from .avoidance import ACTIVE, DISTANCE, REACH, existing_agents, moving_followers
 from .loop import GAP_SAFETY, compiled_variant
 from .robot_loop import NOISE_REACH, _consider, _sphere_gap, sensing_cell, tick_serial
+from .robots import filter_monitors, filter_params
 
 BANK_BUDGETS = True
 """Whether an agent is offered to the resting followers near it only once it, or any resting
@@ -207,24 +198,19 @@ def _no_cells():
 
 def filter_arrays(avoidance: Avoidance | None, bound: float, n_agents: int) -> tuple:
     """The safety filter's settings and work space for a bank (``avoid`` of
-    :func:`_bank_tick`): off, of no size, when ``avoidance`` is None; ``bound`` (m/s) is the
-    filter's speed bound ``U_leader``."""
+    :func:`_bank_tick`), as the loop's (:func:`swarmnav.engine.robots.filter_params`,
+    :func:`~swarmnav.engine.robots.filter_monitors`): off, of no size, when ``avoidance``
+    is None; ``bound`` (m/s) is the filter's speed bound ``U_leader``."""
     on = avoidance is not None
-    params = np.zeros(4)
-    obstacles = np.zeros((0, OBSTACLE_COLUMNS))
-    if avoidance is not None:
-        distance, horizon = avoidance.distance, avoidance.horizon
-        params[:] = (distance, avoidance.gamma, distance + 2 * bound * horizon, bound)
-        obstacles = avoidance.rows()
-    follower_mon = np.zeros((n_agents, len(FOLLOWER_COLUMNS)))
-    follower_mon[:, [FIRST_ACTIVE, BAND_LEFT_TIME]] = np.inf
+    obstacles = avoidance.rows() if avoidance is not None else np.zeros((0, OBSTACLE_COLUMNS))
+    follower_mon, flags = filter_monitors(n_agents)
     return (
         on,
-        params,
+        filter_params(avoidance, bound),
         obstacles,
         np.zeros((n_agents if on else 1, CONSTRAINTS, 7)),
         follower_mon,
-        np.zeros((n_agents, len(FLAG_COLUMNS)), dtype=np.bool_),
+        flags,
         np.zeros(n_agents, dtype=np.bool_),
     )
 

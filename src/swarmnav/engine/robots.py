@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..method.avoidance import Avoidance
 from ..method.avoidance_compiled import CONSTRAINTS
 from ..method.imperfections import (
     ACTUATION_MODELS,
@@ -86,18 +87,33 @@ def robot_arrays(scenario: Scenario, pos: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
+def filter_params(spec: Avoidance | None, bound: float) -> np.ndarray:
+    """The safety filter's ``params`` (:mod:`.avoidance`: D, gamma, reach, speed bound) for
+    ``[avoidance]`` ``spec`` with the speed bound ``bound`` (m/s, ``U_leader``); zeros
+    without it."""
+    params = np.zeros(4)
+    if spec is not None:
+        params[:] = (spec.distance, spec.gamma, spec.distance + 2 * bound * spec.horizon, bound)
+    return params
+
+
+def filter_monitors(n_agents: int) -> tuple[np.ndarray, np.ndarray]:
+    """The filter's monitors per agent before a run: ``follower_mon`` (never active, never
+    out of its band) and ``flags`` (:data:`.avoidance.FOLLOWER_COLUMNS`, ``FLAG_COLUMNS``)."""
+    follower_mon = np.zeros((n_agents, len(avoidance.FOLLOWER_COLUMNS)))
+    follower_mon[:, [avoidance.FIRST_ACTIVE, avoidance.BAND_LEFT_TIME]] = np.inf
+    flags = np.zeros((n_agents, len(avoidance.FLAG_COLUMNS)), dtype=np.bool_)
+    return follower_mon, flags
+
+
 def avoidance_arrays(scenario: Scenario, n_agents: int) -> dict[str, np.ndarray]:
     """The safety filter's settings, work space and monitors (:mod:`.avoidance`); of no
     size but the settings when the scenario has no ``[avoidance]``."""
     spec = scenario.avoidance
     on = spec is not None
     rows = spec.rows() if spec is not None else np.zeros((0, 11))
-    follower_mon = np.zeros((n_agents, len(avoidance.FOLLOWER_COLUMNS)))
-    follower_mon[:, [avoidance.FIRST_ACTIVE, avoidance.BAND_LEFT_TIME]] = np.inf
-    params = np.zeros(4)
-    if spec is not None:
-        bound = scenario.leader_speed_bound
-        params[:] = (spec.distance, spec.gamma, spec.distance + 2 * bound * spec.horizon, bound)
+    params = filter_params(spec, scenario.leader_speed_bound)
+    follower_mon, flags = filter_monitors(n_agents)
     obstacle_mon = np.zeros((len(rows), 2))
     obstacle_mon[:, 0] = np.inf
     obstacle_mon[:, 1] = np.inf
@@ -107,7 +123,7 @@ def avoidance_arrays(scenario: Scenario, n_agents: int) -> dict[str, np.ndarray]
         "obstacles": rows,
         "constraint_rows": np.zeros((n_agents if on else 1, CONSTRAINTS, 7)),
         "avoid_followers": follower_mon,
-        "avoid_flags": np.zeros((n_agents, len(avoidance.FLAG_COLUMNS)), dtype=np.bool_),
+        "avoid_flags": flags,
         "avoid_run": avoidance.initial_run_monitors(),
         "avoid_obstacles": obstacle_mon,
         "moving": np.zeros(n_agents, dtype=np.bool_),
