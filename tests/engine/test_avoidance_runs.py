@@ -77,3 +77,18 @@ def test_a_sphere_on_the_path_of_a_follower_is_not_entered_by_it():
     assert not broken["held"] and broken["first_violation"]["agent"] == "leader"
     assert broken["first_violation"]["other"] == "obstacle 1"
     assert run["min_obstacle_distance"][0]["distance"] <= frames.min()
+
+
+def test_in_a_sparse_swarm_the_closest_pair_is_the_true_one():
+    """No two of these followers come within the monitor's grid cell, where it does not see
+    them: the reported least distance is then that of the frames, by brute force (it once
+    came from agents that merely shared a hash bucket)."""
+    data, source = scenario_dict("paper")
+    data["simulation"].update(duration=1.0, dt=0.01)
+    data["followers"] = {"random": {"n": 150, "seed": 2}}
+    data["leader"].pop("speed", None)
+    data["avoidance"] = {"distance": 0.3}
+    result = simulate(scenario_from_dict(data, source))
+    truth = _min_pair(result.positions)
+    assert truth > 1.0  # sparse: farther apart than any cell of the monitor's grid
+    assert result.report["avoidance"]["min_pair_distance"] == pytest.approx(truth, rel=1e-12)

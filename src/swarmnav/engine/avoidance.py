@@ -156,9 +156,12 @@ def filter_follower(
 
 
 def _nearest(pos, exists, cells, follower_mon):
-    """Per existing agent, the distance (m) to the nearest other one found in the 27 cells
-    around it (inf if none), into column :data:`NEAREST`."""
+    """Per existing agent, the distance (m) to the nearest other one if it lies within a cell
+    (``1 / inv_cell``; every such agent is in the 27 cells around it), else inf, into column
+    :data:`NEAREST`. Agents farther than a cell that share a bucket are not counted: beyond a
+    cell the search is not complete."""
     starts, items, mask, inv_cell = cells
+    reach2 = 1.0 / (inv_cell * inv_cell)
     for i in prange(pos.shape[0]):
         nearest = math.inf
         if exists[i]:
@@ -173,7 +176,8 @@ def _nearest(pos, exists, cells, follower_mon):
                             + (pos[j, 1] - pos[i, 1]) ** 2
                             + (pos[j, 2] - pos[i, 2]) ** 2
                         )
-                        nearest = min(nearest, math.sqrt(d2))
+                        if d2 <= reach2:
+                            nearest = min(nearest, math.sqrt(d2))
         follower_mon[i, NEAREST] = nearest
 
 

@@ -102,10 +102,11 @@ def avoidance_entry(result: SimulationResult) -> dict[str, Any] | None:
     per = np.asarray(result.avoidance_followers)
     obstacles = np.asarray(result.avoidance_obstacles)
     clearance = leader_clearance(result.scenario)
+    closest, closest_time = _closest_pair(result, run)
     return {
         **spec.as_dict(),
-        "min_pair_distance": _number(run["min_pair_distance"]),
-        "min_pair_time": _number(run["min_pair_time"]),
+        "min_pair_distance": closest,
+        "min_pair_time": closest_time,
         "agent_contacts": int(run["agent_contacts"]),
         "obstacle_contacts": int(run["obstacle_contacts"]),
         "min_obstacle_distance": [
@@ -275,6 +276,19 @@ def _follower_entries(
             entry["parameters"] = {name: getattr(follower, name) for name in PARAMETER_NAMES}
             entry["gains"] = vars(follower.gains)
     return entries
+
+
+def _closest_pair(result: SimulationResult, run: dict[str, float]) -> tuple[Any, Any]:
+    """The least distance (m) between two agents and when (s): the loop's monitor sees every
+    step but only pairs within its grid cell (at least D), the swarm metrics every pair at
+    the frames where they were evaluated; the smaller of the two."""
+    best, when = run["min_pair_distance"], run["min_pair_time"]
+    if result.min_pair_distance is not None:
+        gaps = np.asarray(result.min_pair_distance)
+        if np.isfinite(gaps).any() and np.nanmin(gaps) < best:
+            frame = int(np.nanargmin(gaps))
+            best, when = float(gaps[frame]), float(result.times[frame])
+    return _number(best), _number(when)
 
 
 def _number(value: float) -> float | None:
