@@ -114,6 +114,12 @@ ScenarioArgument = Annotated[
 FLAG = {"metavar": ""}
 
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", **FLAG, help="Print nothing.")]
+Force = Annotated[
+    bool,
+    typer.Option(
+        "--force", **FLAG, help="Replace OUT even when it holds files that are not a swarmnav run."
+    ),
+]
 """``--quiet``: print nothing."""
 """Keyword arguments of every on/off option: no type column (``<bool>``) in the help."""
 

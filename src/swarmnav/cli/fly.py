@@ -12,7 +12,16 @@ from rich.console import Console
 
 from ..flight.quadrotors import DRONES, DYNAMICS
 from ..scenario.scenario import Scenario, load_scenario
-from .app import EXIT_BROKEN, EXIT_OK, FLAG, BadInput, ProgressBar, Quiet, ScenarioArgument, app
+from .app import (
+    EXIT_BROKEN,
+    EXIT_OK,
+    BadInput,
+    Force,
+    ProgressBar,
+    Quiet,
+    ScenarioArgument,
+    app,
+)
 
 DEFAULT_RATE = 50.0
 
@@ -64,14 +73,7 @@ def fly(
         ),
     ] = "path",
     quiet: Quiet = False,
-    force: Annotated[
-        bool,
-        typer.Option(
-            "--force",
-            **FLAG,
-            help="Replace OUT even when it holds files that are not a swarmnav run.",
-        ),
-    ] = False,
+    force: Force = False,
 ) -> None:
     """Fly SCENARIO on simulated Crazyflie quadrotors (crazyflow): each follower a drone
     tracking the commands of its own controller, sensing from the simulated state through

@@ -31,6 +31,7 @@ from .app import (
     EXIT_OK,
     FLAG,
     BadInput,
+    Force,
     ProgressBar,
     Quiet,
     ScenarioArgument,
@@ -56,14 +57,7 @@ def run(
             show_default=False,
         ),
     ] = None,
-    force: Annotated[
-        bool,
-        typer.Option(
-            "--force",
-            **FLAG,
-            help="Replace OUT even when it holds files that are not a swarmnav run.",
-        ),
-    ] = False,
+    force: Force = False,
 ) -> None:
     """Simulate SCENARIO; write report.json, trajectory.npz and the Fig. 5 figures to OUT.
 

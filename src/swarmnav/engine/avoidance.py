@@ -19,6 +19,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ..method.avoidance import SEPARATION_MONITORS
 from ..method.avoidance_compiled import add_constraint, obstacle_distance, safe_command
 from ..method.guarantees import LIMIT, VIOLATION_TOLERANCE
 from ..method.parameters import MIN, RHO
@@ -46,20 +47,7 @@ FLAG_COLUMNS = ("active", "was_active", "overriding", "touching_agent", "touchin
 """Per agent: whether the filter changed the command at the last tick, at the tick before,
 whether the follower is held out of its band, in contact with an agent, with an obstacle."""
 ACTIVE, WAS_ACTIVE, OVERRIDING, TOUCHING_AGENT, TOUCHING_OBSTACLE = range(5)
-RUN_ENTRIES = (
-    "min_pair_distance",
-    "min_pair_time",
-    "first_collision_time",
-    "first_collision_agent",
-    "first_collision_other",
-    "first_collision_distance",
-    "agent_contacts",
-    "obstacle_contacts",
-)
-"""The run's monitors: least distance between two agents (m) and when (s); the first contact
-closer than D (time s, agent, the other agent or ``-(k + 1)`` for obstacle ``k``, distance
-m; inf time if none); how many times an agent came into contact with another agent, with an
-obstacle."""
+RUN_ENTRIES = SEPARATION_MONITORS
 (MIN_PAIR, MIN_PAIR_TIME, FIRST_TIME, FIRST_AGENT, FIRST_OTHER, FIRST_VALUE, AGENT_CONTACTS,
  OBSTACLE_CONTACTS) = range(8)  # fmt: skip
 DISTANCE, GAMMA, REACH, SPEED = range(4)

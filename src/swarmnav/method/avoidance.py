@@ -28,6 +28,20 @@ SHAPE_KEYS = {
 """The keys each shape takes, all required."""
 OBSTACLE_COLUMNS = 11
 """Columns of an obstacle row: the shape's code, then its numbers (see :func:`obstacle_row`)."""
+SEPARATION_MONITORS = (
+    "min_pair_distance",
+    "min_pair_time",
+    "first_collision_time",
+    "first_collision_agent",
+    "first_collision_other",
+    "first_collision_distance",
+    "agent_contacts",
+    "obstacle_contacts",
+)
+"""The run's separation monitors, in order: least distance between two agents (m) and when
+(s); the first contact closer than D (time s, inf if none; the agent; the other agent, or
+``-(k + 1)`` for obstacle ``k``; the distance, m); how many times an agent came into contact
+with another agent, with an obstacle."""
 DEFAULT_HORIZON = 0.25
 """s: how far ahead a follower looks by default (the barrier's rate is ``1 / horizon``)."""
 

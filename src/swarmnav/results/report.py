@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..frames.metrics import METRIC_NAMES
-from ..method.avoidance import leader_clearance
+from ..method.avoidance import SEPARATION_MONITORS, leader_clearance
 from ..method.guarantees import GUARANTEES, RULES
 from ..method.imperfections import steps_of
 from ..method.parameters import PARAMETER_NAMES
@@ -18,20 +18,8 @@ if TYPE_CHECKING:  # annotations only
     from ..scenario.scenario import Scenario
     from .result import SimulationResult
 
-AVOIDANCE_RUN = (
-    "min_pair_distance",
-    "min_pair_time",
-    "first_collision_time",
-    "first_collision_agent",
-    "first_collision_other",
-    "first_collision_distance",
-    "agent_contacts",
-    "obstacle_contacts",
-)
-"""The run's separation monitors, in order (``SimulationResult.avoidance_run``): least
-distance between two agents (m) and when (s); the first contact closer than D (s, inf if
-none; the agent; the other agent, or ``-(k + 1)`` for obstacle ``k``; the distance, m); how
-many times an agent came into contact with another agent, with an obstacle."""
+AVOIDANCE_RUN = SEPARATION_MONITORS
+"""The entries of ``SimulationResult.avoidance_run``, in order."""
 
 
 def build_report(result: SimulationResult) -> dict[str, Any]:
