@@ -41,7 +41,7 @@ from ..scenario.scenario import Scenario
 from ..util import grid
 from .avoidance import ACTIVE, DISTANCE, REACH, existing_agents, moving_followers
 from .loop import GAP_SAFETY, compiled_variant
-from .robot_loop import NOISE_REACH, _consider, _sphere_gap, sensing_cell, tick_serial
+from .robot_loop import NOISE_REACH, _consider, _sphere_gap, path_step, sensing_cell, tick_serial
 from .robots import filter_monitors, filter_params
 
 BANK_BUDGETS = True
@@ -70,18 +70,10 @@ def _add_paths(hist, k, target, path, drift):
     """Each agent's path length (m) up to tick ``k`` into the ring ``path``, and into the ring
     ``drift`` the sum over ticks of the farthest any resting follower moved in the tick: no
     resting follower moved farther than that since any earlier tick."""
-    ring, h_len = path.shape[0], hist.shape[0]
-    now, before = k % h_len, (k - 1) % h_len
+    ring = path.shape[0]
     widest = 0.0
     for j in range(hist.shape[1]):
-        step = 0.0
-        if k > 0:
-            step = math.sqrt(
-                (hist[now, j, 0] - hist[before, j, 0]) ** 2
-                + (hist[now, j, 1] - hist[before, j, 1]) ** 2
-                + (hist[now, j, 2] - hist[before, j, 2]) ** 2
-            )
-        path[k % ring, j] = path[(k - 1) % ring, j] + step if k > 0 else 0.0
+        step = path_step(hist, path, k, j)
         if j > 0 and target[j] == NO_TARGET:
             widest = max(widest, step)
     drift[k % ring] = drift[(k - 1) % ring] + widest if k > 0 else 0.0

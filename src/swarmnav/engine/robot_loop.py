@@ -361,23 +361,30 @@ def _renew_pairs(
     renew[j] = oldest + horizon - GAP_SAFETY
 
 
+@njit(cache=True, inline="always")
+def path_step(hist, path, s, j):
+    """Agent ``j``'s path length (m) up to step (or tick) ``s``, into the ring ``path``, from
+    its positions at ``s - 1`` and ``s`` in the ring ``hist``; returns the step's length (m)."""
+    ring, h_len = path.shape[0], hist.shape[0]
+    if s == 0:
+        path[0, j] = 0.0
+        return 0.0
+    now, before = s % h_len, (s - 1) % h_len
+    step = math.sqrt(
+        (hist[now, j, 0] - hist[before, j, 0]) ** 2
+        + (hist[now, j, 1] - hist[before, j, 1]) ** 2
+        + (hist[now, j, 2] - hist[before, j, 2]) ** 2
+    )
+    path[s % ring, j] = path[(s - 1) % ring, j] + step
+    return step
+
+
 @njit(cache=True)
 def _add_paths(hist, path, s, movers):
-    """The path length (m) up to step ``s`` of each agent in ``movers``, into the ring
-    ``path`` (the positions of steps ``s - 1`` and ``s`` are in the ring ``hist``); the other
-    agents have not moved, and their path stays 0."""
-    ring, h_len = path.shape[0], hist.shape[0]
-    now, before = s % h_len, (s - 1) % h_len
+    """The path length (m) up to step ``s`` of each agent in ``movers`` (:func:`path_step`);
+    the other agents have not moved, and their path stays 0."""
     for m in range(len(movers)):
-        j = movers[m]
-        step = 0.0
-        if s > 0:
-            step = math.sqrt(
-                (hist[now, j, 0] - hist[before, j, 0]) ** 2
-                + (hist[now, j, 1] - hist[before, j, 1]) ** 2
-                + (hist[now, j, 2] - hist[before, j, 2]) ** 2
-            )
-        path[s % ring, j] = path[(s - 1) % ring, j] + step if s > 0 else 0.0
+        path_step(hist, path, s, movers[m])
 
 
 @njit(cache=True)
@@ -718,15 +725,6 @@ def _fastest(vel, movers, fastest):
     return fastest
 
 
-@njit(cache=True)
-def _resting(target, exists, halted):
-    """How many existing, working followers have no target yet."""
-    count = 0
-    for i in range(1, len(target)):
-        count += target[i] == NO_TARGET and exists[i] and not halted[i]
-    return count
-
-
 def _advance(table, robot, leader, settings, frames, monitors, first_time, first_value, avoid):
     """Run steps ``step_begin <= s < step_end``; returns ``(frames written, first time the
     swarm was found not leader semi-connected, or inf)``.
@@ -781,7 +779,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     disconnected_at = math.inf
     written = 0
     has_faults = fault_step.max() >= step_begin
-    resting = _resting(target, exists, halted)
+    resting = len(_resting_members(target, exists, halted))
     best = (
         np.full(n_agents, NO_TARGET, dtype=np.int64),
         np.full(n_agents, math.inf),
@@ -797,7 +795,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             _add_paths(hist, path, s, movers)
         if has_faults and _apply_faults(fault_step, fault_mode, s, exists, halted):
             tree_valid = False
-            resting = _resting(target, exists, halted)
+            resting = len(_resting_members(target, exists, halted))
             movers = _movers(target, exists, halted)
             in_graph = exists[1:].sum()
             members = existing_agents(exists)
