@@ -158,3 +158,23 @@ def test_a_swarm_tables_bad_placement_is_named_by_the_table(tmp_path):
         assert line.startswith(f"swarmnav: error: {tmp_path / 'swarm.csv'}: followers:"), line
         assert "Assumption 1 violated: follower 1: the leader is within its inner_radius" in line
     assert not (tmp_path / "out").exists()
+
+
+def test_a_swarm_table_outside_the_guarantees_is_named_in_the_refusal(tmp_path):
+    """Theorem 4 fails for follower 1 of a swarm table (min_radius far below inner_radius):
+    check and run name the table, where the fault is, not the scenario file."""
+    from swarmnav.scenario.swarm_table import random_swarm, write_swarm
+
+    table = random_swarm(4, seed=1)
+    table.loc[0, "min_radius"] = table.loc[0, "inner_radius"] * 1e-3
+    write_swarm(table, tmp_path / "swarm.csv")
+    data, _ = scenario_dict("paper")
+    data["followers"] = {"file": "swarm.csv"}
+    data["leader"].pop("speed", None)
+    (tmp_path / "fleet.toml").write_text(to_toml(data))
+    for command in (["check"], ["run", "--out", "out"]):
+        proc = run_cli(*command[:1], "fleet.toml", *command[1:], cwd=tmp_path)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+        assert "swarm.csv: followers: outside the guarantees: follower 1: Theorem 4" in lines[0]
+    assert not (tmp_path / "out").exists()

@@ -157,7 +157,8 @@ def check(
         where = sc.placement_source or sc.source
         fail(f"{where}: followers: Assumption 1 violated: " + summarize(problems))
     if sc.unsafe_reasons and not sc.allow_unsafe:
-        fail(f"{sc.source}: followers: outside the guarantees: " + summarize(sc.unsafe_reasons))
+        where = sc.placement_source or sc.source
+        fail(f"{where}: followers: outside the guarantees: " + summarize(sc.unsafe_reasons))
 
 
 def warn_leader_obstacles(sc: Scenario) -> None:

@@ -327,7 +327,7 @@ def scenario_from_dict(
     reasons = scenario.unsafe_reasons
     if reasons and check_placement and not allow_unsafe:
         raise ScenarioError(
-            source,
+            where,  # the swarm table, when the followers come from one
             "followers",
             "outside the guarantees: "
             + summarize(reasons)
