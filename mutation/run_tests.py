@@ -39,6 +39,7 @@ TESTS = {
     METHOD + "placement.py": [*PLACEMENT, "tests/engine/test_engine_small.py"],
     METHOD + "leader.py": ["tests/method/test_leader.py", *ENGINE],
     METHOD + "sensing_noise.py": ["tests/method/test_sensing_noise.py"],
+    METHOD + "avoidance_compiled.py": ["tests/method/test_avoidance_filter.py"],
     "src/swarmnav/engine/loop.py": ENGINE,
     "src/swarmnav/engine/driver.py": ENGINE,
 }

@@ -3,6 +3,8 @@ and no module imports itself back through others. Read from the code with ``ast`
 
 from __future__ import annotations
 
+import os
+
 import pytest
 from helpers import PACKAGE, imports_of, module_name
 
@@ -74,3 +76,18 @@ def test_the_checker_sees_upward_and_deferred_imports(tmp_path):
     found = imports_of(source, "swarmnav.method.law")
     assert found == {"swarmnav.method.parameters", "swarmnav.engine.loop"}
     assert layer("swarmnav.engine.loop") > layer("swarmnav.method.law")
+
+
+def test_every_module_imports_with_the_jit_off():
+    """Mutation testing runs the compiled kernels as plain Python (``NUMBA_DISABLE_JIT=1``):
+    every module, variants of compiled kernels included, must import that way."""
+    import subprocess
+    import sys
+
+    code = "import pkgutil, importlib, swarmnav\n" + (
+        "for m in pkgutil.walk_packages(swarmnav.__path__, 'swarmnav.'):\n"
+        "    importlib.import_module(m.name)\n"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]

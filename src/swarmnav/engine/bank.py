@@ -214,7 +214,7 @@ bank_tick_exhaustive = compiled_variant(
     parallel=False,
     suffix="exhaustive",
     select_resting=compiled_variant(
-        _select_resting.py_func, parallel=False, suffix="exhaustive", BANK_BUDGETS=False
+        _select_resting, parallel=False, suffix="exhaustive", BANK_BUDGETS=False
     ),
 )
 """A bank tick with every agent offered at every tick (no travel budgets)."""

@@ -341,7 +341,9 @@ def compiled_variant(function, parallel: bool, suffix: str = "", inline: str = "
     """``function`` compiled serial or threaded, with global ``names`` rebound (so one
     driver calls either set of kernels). Each variant gets its own name (``suffix``, by
     default from ``parallel``), so Numba's on-disk cache, keyed by name and signature and
-    not by flags or globals, keeps them apart."""
+    not by flags or globals, keeps them apart. ``function`` may be plain or already compiled
+    (its Python function is taken)."""
+    function = getattr(function, "py_func", function)
     suffix = suffix or ("parallel" if parallel else "serial")
     variant = types.FunctionType(
         function.__code__, {**function.__globals__, **names}, f"{function.__name__}_{suffix}"

@@ -901,10 +901,10 @@ advance_parallel = compiled_variant(
 )
 """The time loop of imperfect robots with the serial or the threaded kernels."""
 _crossing_exhaustive = compiled_variant(
-    _crossing.py_func, parallel=False, suffix="exhaustive", inline="always", SHORTCUTS=False
+    _crossing, parallel=False, suffix="exhaustive", inline="always", SHORTCUTS=False
 )
 _consider_exhaustive = compiled_variant(
-    _consider.py_func,
+    _consider,
     parallel=False,
     suffix="exhaustive",
     inline="always",
@@ -918,13 +918,13 @@ advance_exhaustive = compiled_variant(
     move=move_serial,
     record=record_serial,
     select_all=compiled_variant(
-        select_all.py_func,
+        select_all,
         parallel=False,
         suffix="exhaustive",
         SHORTCUTS=False,
         _consider=_consider_exhaustive,
         _renew_pairs=compiled_variant(
-            _renew_pairs.py_func,
+            _renew_pairs,
             parallel=False,
             suffix="exhaustive",
             inline="always",
