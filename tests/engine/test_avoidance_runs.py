@@ -92,3 +92,55 @@ def test_in_a_sparse_swarm_the_closest_pair_is_the_true_one():
     truth = _min_pair(result.positions)
     assert truth > 1.0  # sparse: farther apart than any cell of the monitor's grid
     assert result.report["avoidance"]["min_pair_distance"] == pytest.approx(truth, rel=1e-12)
+
+
+def _dense_swarm(tables: dict) -> dict:
+    data, _ = scenario_dict("paper")
+    data["simulation"].update(duration=30.0, dt=0.01, record_every=1)
+    data["followers"] = {"random": {"n": 300, "seed": 4}}
+    data["leader"].pop("speed", None)
+    data["avoidance"] = {"distance": 2.5, "horizon": 2.0}  # the filter acts in this sparse swarm
+    return {**data, **tables}
+
+
+@pytest.mark.parametrize(
+    "tables",
+    [
+        {"obstacles": "near a mover"},
+        {"sensing": {"noise": 0.02, "delay": 0.03}, "control": {"rate": 50.0}},
+        {
+            "faults": [
+                {"follower": k, "time": 8.0 + k / 10, "mode": m}
+                for k, m in zip(range(1, 301, 15), ["stop", "vanish"] * 10, strict=True)
+            ]
+        },
+    ],
+    ids=["obstacle", "noisy-delayed", "faults"],
+)
+def test_monitoring_the_agents_near_movers_sees_what_monitoring_every_agent_sees(
+    monkeypatch, tables
+):
+    """The separation monitors look only at the agents near a mover, on a grid kept while
+    the agents move less than its slack; the exhaustive loop rebuilds the grid and monitors
+    every agent at every step. Both report the same, bit for bit, serial and threaded."""
+    from swarmnav.engine import robot_loop
+
+    if tables.get("obstacles") == "near a mover":  # a ball where a follower is at 15 s
+        ideal = simulate(scenario_from_dict(_dense_swarm({}), "paper"), parallel=False)
+        moved = np.linalg.norm(ideal.positions[-1] - ideal.positions[0], axis=1)
+        who = int(np.argmax(moved[1:])) + 1
+        centre = ideal.positions[np.searchsorted(ideal.times, 15.0), who]
+        tables = {"obstacles": [{"shape": "sphere", "center": centre.tolist(), "radius": 0.2}]}
+    scenario = scenario_from_dict(_dense_swarm(tables), "paper", check_placement=False)
+    fast = simulate(scenario, parallel=False)
+    threaded = simulate(scenario, parallel=True)
+    monkeypatch.setattr(robot_loop, "advance_serial", robot_loop.advance_exhaustive)
+    exhaustive = simulate(scenario, parallel=False)
+    assert (fast.targets[1:] >= 0).sum() > 30  # a selection wave happened
+    assert fast.report["avoidance"]["filtered_followers"]  # and the filter acted
+    for other in (threaded, exhaustive):
+        for name in ("positions", "velocities", "targets", "t_select"):
+            assert np.array_equal(getattr(fast, name), getattr(other, name), equal_nan=True)
+        assert fast.report["avoidance"] == other.report["avoidance"]
+        assert fast.violations == other.violations
+    assert fast.report["avoidance"]["min_pair_distance"] == _min_pair(fast.positions)

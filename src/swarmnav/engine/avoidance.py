@@ -50,9 +50,11 @@ ACTIVE, WAS_ACTIVE, OVERRIDING, TOUCHING_AGENT, TOUCHING_OBSTACLE = range(5)
 RUN_ENTRIES = SEPARATION_MONITORS
 (MIN_PAIR, MIN_PAIR_TIME, FIRST_TIME, FIRST_AGENT, FIRST_OTHER, FIRST_VALUE, AGENT_CONTACTS,
  OBSTACLE_CONTACTS) = range(8)  # fmt: skip
-DISTANCE, GAMMA, REACH, SPEED = range(4)
+DISTANCE, GAMMA, REACH, SPEED, RADIUS = range(5)
 """Entries of ``params``: D (m), gamma (1/s), the reach beyond which no sensed agent can
-constrain a command (m, ``D + 2 U horizon``), the speed bound U of the filter (m/s)."""
+constrain a command (m, ``D + 2 U horizon``), the speed bound U of the filter (m/s), and
+the monitors' radius (m, the reach): an agent's nearest neighbour is counted when it lies
+within it."""
 
 
 def initial_run_monitors() -> np.ndarray:
@@ -98,6 +100,30 @@ def _sensed_velocity(sensing, hist, s, tick, tick_steps, dt, i, j, ox, oy, oz):
     return (d1x - d0x) * inv + ox, (d1y - d0y) * inv + oy, (d1z - d0z) * inv + oz
 
 
+@njit(cache=True, inline="always")
+def _within(pos, exists, cells, i, radius, out):
+    """The existing agents other than ``i`` within ``radius`` (m) of it, in index order, into
+    ``out[:count]`` (only counted when ``out`` is too short); returns ``count``. ``cells`` is
+    a grid of the step whose 27 cells around ``i`` hold every agent within ``radius``."""
+    starts, items, mask, inv_cell, _ = cells
+    buckets = np.empty(27, dtype=np.int64)
+    px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
+    cx, cy, cz = grid.cell_of(px, py, pz, inv_cell)
+    radius2 = radius * radius
+    count = 0
+    for q in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, buckets)):
+        for k in range(starts[buckets[q]], starts[buckets[q] + 1]):
+            j = items[k]
+            d2 = (pos[j, 0] - px) ** 2 + (pos[j, 1] - py) ** 2 + (pos[j, 2] - pz) ** 2
+            if j != i and exists[j] and d2 <= radius2:
+                if count < len(out):
+                    out[count] = j
+                count += 1
+    if count <= len(out):
+        out[:count] = np.sort(out[:count])
+    return count
+
+
 def filter_follower(
     table, sensing, hist, s, tick, tick_steps, dt, i, ux, uy, uz, pos, exists, moving,
     cells, params, obstacles, rows,
@@ -105,35 +131,34 @@ def filter_follower(
     """Follower ``i``'s command ``u`` (m/s) filtered at tick ``tick`` (step ``s``): returns
     ``(vx, vy, vz, active)``. ``detects`` is the engine's detection rule (bound by
     :mod:`.robot_loop`, which compiles this with its kernels); ``cells`` the grid of the
-    step ``(starts, items, mask, inv_cell)``; ``moving`` marks the followers that were
-    moving at the tick's start (they take their half)."""
-    starts, items, mask, inv_cell = cells
+    step ``(starts, items, mask, inv_cell, reach)``, whose 27 cells around a follower hold
+    every agent within ``reach`` (m) of it, and no agent farther than ``reach`` now can be
+    sensed within the filter's reach; ``moving`` marks the followers that were moving at the
+    tick's start (they take their half). Sensed agents are taken in index order, so the
+    command does not depend on the grid."""
     distance, gamma, reach = params[DISTANCE], params[GAMMA], params[REACH]
     count = 0
     ox, oy, oz = _own_velocity(hist, s, tick_steps, dt, i)
-    cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
-    for q in range(27):
-        b = grid.neighbour_bucket(cx, cy, cz, q, mask)
-        for k in range(starts[b], starts[b + 1]):
-            j = items[k]
-            if j == i:
-                continue
-            seen, dx, dy, dz = detects(table, sensing, hist, s, i, j, tick, exists)
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if not seen or r >= reach or r <= 0.0:
-                continue
-            ax, ay, az = -dx / r, -dy / r, -dz / r
-            gap = r - distance
-            if j == 0 or moving[j]:
-                vx, vy, vz = _sensed_velocity(sensing, hist, s, tick, tick_steps, dt, i, j,
-                                              ox, oy, oz)  # fmt: skip
-                if j == 0:
-                    bound = -gamma * gap + ax * vx + ay * vy + az * vz
-                else:  # the half of the slack at the last tick's velocities
-                    bound = 0.5 * (-gamma * gap + ax * (vx + ox) + ay * (vy + oy) + az * (vz + oz))
-            else:
-                bound = -gamma * gap
-            count = add_constraint(rows, count, ax, ay, az, bound)
+    near = np.empty(0, dtype=np.int64)
+    near = np.empty(_within(pos, exists, cells, i, cells[4], near), dtype=np.int64)
+    for k in range(_within(pos, exists, cells, i, cells[4], near)):
+        j = near[k]
+        seen, dx, dy, dz = detects(table, sensing, hist, s, i, j, tick, exists)
+        r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if not seen or r >= reach or r <= 0.0:
+            continue
+        ax, ay, az = -dx / r, -dy / r, -dz / r
+        gap = r - distance
+        if j == 0 or moving[j]:
+            vx, vy, vz = _sensed_velocity(sensing, hist, s, tick, tick_steps, dt, i, j,
+                                          ox, oy, oz)  # fmt: skip
+            if j == 0:
+                bound = -gamma * gap + ax * vx + ay * vy + az * vz
+            else:  # the half of the slack at the last tick's velocities
+                bound = 0.5 * (-gamma * gap + ax * (vx + ox) + ay * (vy + oy) + az * (vz + oz))
+        else:
+            bound = -gamma * gap
+        count = add_constraint(rows, count, ax, ay, az, bound)
     rho = table[i, RHO]
     for k in range(obstacles.shape[0]):
         signed, nx, ny, nz = obstacle_distance(obstacles[k], pos[i, 0], pos[i, 1], pos[i, 2])
@@ -143,36 +168,67 @@ def filter_follower(
     return safe_command(ux, uy, uz, rows, count, params[SPEED])
 
 
-def _nearest(pos, exists, cells, follower_mon):
-    """Per existing agent, the distance (m) to the nearest other one if it lies within a cell
-    (``1 / inv_cell``; every such agent is in the 27 cells around it), else inf, into column
-    :data:`NEAREST`. Agents farther than a cell that share a bucket are not counted: beyond a
-    cell the search is not complete."""
-    starts, items, mask, inv_cell = cells
-    reach2 = 1.0 / (inv_cell * inv_cell)
-    for i in prange(pos.shape[0]):
+def _nearest(pos, exists, cells, radius, watch, follower_mon):
+    """Per agent of ``watch``, the distance (m) to the nearest other existing agent if it
+    lies within ``radius`` (every such agent is in the 27 cells of ``cells`` around it),
+    else inf, into column :data:`NEAREST`."""
+    starts, items, mask, inv_cell, _ = cells
+    radius2 = radius * radius
+    for w in prange(len(watch)):
+        i = watch[w]
         nearest = math.inf
-        if exists[i]:
-            cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
-            for q in range(27):
-                b = grid.neighbour_bucket(cx, cy, cz, q, mask)
-                for k in range(starts[b], starts[b + 1]):
-                    j = items[k]
-                    if j != i:
-                        d2 = (
-                            (pos[j, 0] - pos[i, 0]) ** 2
-                            + (pos[j, 1] - pos[i, 1]) ** 2
-                            + (pos[j, 2] - pos[i, 2]) ** 2
-                        )
-                        if d2 <= reach2:
-                            nearest = min(nearest, math.sqrt(d2))
+        buckets = np.empty(27, dtype=np.int64)
+        cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+        for q in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, buckets)):
+            for k in range(starts[buckets[q]], starts[buckets[q] + 1]):
+                j = items[k]
+                if j != i and exists[j]:
+                    d2 = (
+                        (pos[j, 0] - pos[i, 0]) ** 2
+                        + (pos[j, 1] - pos[i, 1]) ** 2
+                        + (pos[j, 2] - pos[i, 2]) ** 2
+                    )
+                    if d2 <= radius2:
+                        nearest = min(nearest, math.sqrt(d2))
         follower_mon[i, NEAREST] = nearest
+
+
+@njit(cache=True)
+def watched(pos, exists, cells, moved, radius, scratch):
+    """The agents whose nearest neighbour within the monitors' radius may have changed over
+    the last step, in index order: those that ``moved`` (the leader and the movers of the last
+    step) and every existing agent within ``radius`` (m: the monitors' radius plus the
+    largest distance an agent moved over the step) of one of them now. Every other agent kept
+    its place, and so did every agent within the monitors' radius of it. ``scratch`` is
+    ``(mark, found, near)``: a flag per agent, all False (left so), and two index arrays of
+    one entry per agent."""
+    mark, found, near = scratch
+    count = 0
+    for m in range(len(moved)):
+        i = moved[m]
+        if exists[i] and not mark[i]:
+            mark[i] = True
+            found[count] = i
+            count += 1
+    for m in range(len(moved)):
+        i = moved[m]
+        if exists[i]:
+            for k in range(_within(pos, exists, cells, i, radius, near)):
+                j = near[k]
+                if not mark[j]:
+                    mark[j] = True
+                    found[count] = j
+                    count += 1
+    watch = np.sort(found[:count])
+    for k in range(count):
+        mark[watch[k]] = False
+    return watch
 
 
 @njit(cache=True)
 def _nearest_other(pos, exists, cells, i, nearest):
     """The lowest-numbered agent at distance ``nearest`` from agent ``i`` (for the report)."""
-    starts, items, mask, inv_cell = cells
+    starts, items, mask, inv_cell, _ = cells
     found = -1
     cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
     for q in range(27):
@@ -191,16 +247,20 @@ def _nearest_other(pos, exists, cells, i, nearest):
 
 def _separation(
     table, pos, exists, target, t, cells, params, obstacles, follower_mon, flags, run_mon,
-    obstacle_mon,
+    obstacle_mon, watch, movers,
 ):  # fmt: skip
-    """The monitors of step ``t`` (s) on the true positions ``pos``: nearest agents
-    (:func:`_nearest`, threaded in the threaded loop), then, in agent order, the least
-    distances, contacts closer than D (relative tolerance
-    :data:`swarmnav.method.guarantees.VIOLATION_TOLERANCE`), the first, and how far each
-    follower whose filter is active is out of its band ``[rho''', rho]``."""
-    nearest_all(pos, exists, cells, follower_mon)
+    """The monitors of step ``t`` (s) on the true positions ``pos``, for the agents of
+    ``watch`` (index order; every other agent kept its place and its nearest neighbour since
+    the last step, so what it would add is already counted): nearest agents within the
+    monitors' radius (:func:`_nearest`, threaded in the threaded loop), then, in agent
+    order, the least distances, contacts closer than D (relative tolerance
+    :data:`swarmnav.method.guarantees.VIOLATION_TOLERANCE`), the first; and, for the
+    followers of ``movers`` (those with a target, or halted), how far each whose filter is
+    active is out of its band ``[rho''', rho]``."""
+    nearest_all(pos, exists, cells, params[RADIUS], watch, follower_mon)
     touch = params[DISTANCE] * (1.0 - VIOLATION_TOLERANCE)
-    for i in range(pos.shape[0]):
+    for w in range(len(watch)):
+        i = watch[w]
         if not exists[i]:
             continue
         nearest = follower_mon[i, NEAREST]
@@ -227,8 +287,9 @@ def _separation(
         if inside and not flags[i, TOUCHING_OBSTACLE]:
             run_mon[OBSTACLE_CONTACTS] += 1
         flags[i, TOUCHING_OBSTACLE] = inside
-        if i > 0:
-            _band(table, pos, exists, target, t, i, follower_mon, flags)
+    for m in range(len(movers)):
+        if movers[m] > 0 and exists[movers[m]]:
+            _band(table, pos, exists, target, t, movers[m], follower_mon, flags)
 
 
 @njit(cache=True, inline="always")
@@ -252,6 +313,22 @@ def _band(table, pos, exists, target, t, i, follower_mon, flags):
     if flags[i, OVERRIDING]:
         excess = max(r - table[i, RHO], table[i, MIN] - r)
         follower_mon[i, BAND_LEFT] = max(follower_mon[i, BAND_LEFT], excess)
+
+
+@njit(cache=True)
+def largest_step(pos, new_pos, movers):
+    """The largest distance (m) an agent of ``movers`` goes from ``pos`` to ``new_pos``
+    (the others stay)."""
+    largest = 0.0
+    for m in range(len(movers)):
+        i = movers[m]
+        step = math.sqrt(
+            (new_pos[i, 0] - pos[i, 0]) ** 2
+            + (new_pos[i, 1] - pos[i, 1]) ** 2
+            + (new_pos[i, 2] - pos[i, 2]) ** 2
+        )
+        largest = max(largest, step)
+    return largest
 
 
 @njit(cache=True)

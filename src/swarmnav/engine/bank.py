@@ -168,8 +168,8 @@ def _bank_tick(table, sensing, control, hist, k, pos, state, cmd, best, budget, 
 @njit(cache=True)
 def _filter_cells(table, sensing, hist, pos, exists, params):
     """The grid of the existing agents at ``pos`` for the safety filter, ``(starts, items,
-    mask, inv_cell)``: every agent that a follower may sense within the filter's reach
-    (delayed, noisy) lies in the 27 cells around it, for no agent's position in the ring
+    mask, inv_cell, cell)``: every agent that a follower may sense within the filter's reach
+    (delayed, noisy) lies within ``cell`` (m) of it, for no agent's position in the ring
     ``hist`` lies farther than the ring's spread from its ``pos``."""
     rho_max, noise_max = 0.0, 0.0
     for i in range(1, pos.shape[0]):
@@ -179,13 +179,13 @@ def _filter_cells(table, sensing, hist, pos, exists, params):
     cell = max(sensing_cell(reach, _spread(hist, pos), 1, 1.0, noise_max), params[DISTANCE])
     inv_cell = 1.0 / cell
     starts, items, mask = grid.build(pos, existing_agents(exists), inv_cell)
-    return starts, items, mask, inv_cell
+    return starts, items, mask, inv_cell, cell
 
 
 @njit(cache=True)
 def _no_cells():
     """An empty grid, for a bank without the safety filter."""
-    return np.zeros(17, dtype=np.int64), np.zeros(0, dtype=np.int64), np.int64(15), 1.0
+    return np.zeros(17, dtype=np.int64), np.zeros(0, dtype=np.int64), np.int64(15), 1.0, 0.0
 
 
 def filter_arrays(avoidance: Avoidance | None, bound: float, n_agents: int) -> tuple:

@@ -57,10 +57,13 @@ from .avoidance import (
     ACTIVE_TIME,
     FIRST_ACTIVE,
     MAX_CHANGE,
+    RADIUS,
     REACH,
     WAS_ACTIVE,
     existing_agents,
+    largest_step,
     moving_followers,
+    watched,
 )
 from .avoidance import DISTANCE as DISTANCE_AT
 from .loop import GAP_SAFETY, compiled_variant, record_parallel, record_serial
@@ -76,6 +79,14 @@ PAIRS = 16
 NOISE_REACH = 14.0
 """Noise deviations beyond the sensing radius within which an agent may still be sensed
 (8 per component, times sqrt(3))."""
+AVOID_SHORTCUTS = True
+"""Whether, with ``[avoidance]``, the agents' grid is kept while no agent has moved more than
+its slack since it was built, and the separation monitors look at the agents near a mover
+only. Without them (:data:`advance_exhaustive`) the grid is built and every agent
+monitored at every step."""
+GRID_SLACK = 1.5
+"""With ``[avoidance]``, the agents' grid is built with cells this many times what the
+queries of the step need, and kept until the agents have moved the difference."""
 
 
 @njit(cache=True, inline="always")
@@ -730,8 +741,10 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     swarm was found not leader semi-connected, or inf)``.
 
     ``avoid`` is ``(on, params, obstacles, rows, follower_mon, flags, run_mon, obstacle_mon,
-    moving)`` (:mod:`.avoidance`): when on, a grid of the agents is built at every step, the
-    filter runs at every tick and the separation monitors at every step.
+    moving)`` (:mod:`.avoidance`): when on, the filter runs at every tick and the separation
+    monitors at every step (on the agents near a mover, :func:`.avoidance.watched`; on all at
+    the first step and after a vanishing), on a grid of the agents rebuilt when they have
+    moved more than its slack (:data:`GRID_SLACK`).
 
     ``robot`` holds the state and the imperfections (see
     :func:`swarmnav.engine.robots.robot_arrays`); ``settings`` is ``(bound, dt, seed,
@@ -787,26 +800,39 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     )
     members = existing_agents(exists)
     g_starts, g_items, g_mask = grid.build(pos, members[:0], 1.0)
-    cells = (g_starts, g_items, g_mask, 1.0)
+    cells = (g_starts, g_items, g_mask, 1.0, 0.0)
+    watch_scratch = (
+        np.zeros(n_agents if avoid_on else 0, dtype=np.bool_),
+        np.empty(n_agents if avoid_on else 0, dtype=np.int64),
+        np.empty(n_agents if avoid_on else 0, dtype=np.int64),
+    )
+    built_cell, travel, step_move, watch_all, moving_stale = 0.0, 0.0, 0.0, True, True
     for s in range(step_begin, step_end):
         t = s * dt
+        moved = movers
         hist[s % h_len] = pos
         if resting > 0:
             _add_paths(hist, path, s, movers)
+        if has_faults:
+            moving_stale = True
         if has_faults and _apply_faults(fault_step, fault_mode, s, exists, halted):
             tree_valid = False
             resting = len(_resting_members(target, exists, halted))
             movers = _movers(target, exists, halted)
             in_graph = exists[1:].sum()
             members = existing_agents(exists)
-        if avoid_on:  # what any follower may sense within the filter's reach is in 27 cells
+            built_cell, watch_all = 0.0, True
+        if avoid_on:  # what any follower may sense within the filter's reach is this near
             sensed_reach = min(rho_max, avoid_params[REACH])
-            avoid_cell = sensing_cell(
-                sensed_reach, fastest[0], max_delay + tick_steps + 1, dt, noise_max
+            avoid_cell = max(
+                sensing_cell(sensed_reach, fastest[0], max_delay + tick_steps + 1, dt, noise_max),
+                avoid_params[DISTANCE_AT],
             )
-            inv_avoid = 1.0 / max(avoid_cell, avoid_params[DISTANCE_AT])
-            g_starts, g_items, g_mask = grid.build(pos, members, inv_avoid)
-            cells = (g_starts, g_items, g_mask, inv_avoid)
+            need = max(avoid_cell, avoid_params[RADIUS] + step_move)
+            if not AVOID_SHORTCUTS or need + travel > built_cell:
+                built_cell, travel = need * (GRID_SLACK if AVOID_SHORTCUTS else 1.0), 0.0
+                g_starts, g_items, g_mask = grid.build(pos, members, 1.0 / built_cell)
+            cells = (g_starts, g_items, g_mask, 1.0 / built_cell, avoid_cell)
         if s % tick_steps == 0:
             cell = sensing_cell(rho_max, fastest[0], max_delay + tick_steps + 1, dt, noise_max)
             inv_cell = 1.0 / cell
@@ -818,8 +844,9 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
                     table, sensing, hist, s, tick_steps, s // tick_steps, pos, target, exists,
                     halted, inv_cell, near, best, budget, movers,
                 )  # fmt: skip
-            if avoid_on:
+            if avoid_on and moving_stale:
                 moving_followers(target, exists, halted, moving)
+                moving_stale = False
             selected = tick(
                 table, sensing, control, hist, s, t, target, t_select, u_prime, halted,
                 exists, last_d, last_own, lost_since, lost_time, cmd, max_cmd_speed2,
@@ -829,21 +856,30 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             if selected > 0:
                 resting -= selected
                 movers = _movers(target, exists, halted)
+                moving_stale = True
         lx, ly, lz = leader_velocity(until, leader_vel, t)
         vel[0, 0], vel[0, 1], vel[0, 2] = lx, ly, lz
         new_pos[0, 0] = pos[0, 0] + dt * lx
         new_pos[0, 1] = pos[0, 1] + dt * ly
         new_pos[0, 2] = pos[0, 2] + dt * lz
         if avoid_on:
+            if watch_all or not AVOID_SHORTCUTS:
+                watch, watch_all = members, False
+            else:
+                radius = avoid_params[RADIUS] + step_move
+                watch = watched(pos, exists, cells, moved, radius, watch_scratch)
             separation(
                 table, pos, exists, target, t, cells, avoid_params, obstacles, follower_mon,
-                flags, run_mon, obstacle_mon,
+                flags, run_mon, obstacle_mon, watch, movers,
             )  # fmt: skip
         loose = move(
             table, model, lag, pos, new_pos, vel, acc, cmd, exists, halted,
             target, s, t, dt, tick_steps, bound, max_r_ratio, min_r, max_speed2, max_accel2,
             window_accel2, first_time, first_value,
         )  # fmt: skip
+        if avoid_on:
+            step_move = largest_step(pos, new_pos, movers)
+            travel += step_move
         if resting > 0 or avoid_on:  # selection and the filter's grid need it
             fastest[0] = _fastest(vel, movers, fastest[0])
         searched = loose > 0 and disconnected_at == math.inf
@@ -914,6 +950,7 @@ advance_exhaustive = compiled_variant(
     _advance,
     parallel=False,
     suffix="exhaustive",
+    AVOID_SHORTCUTS=False,
     tick=tick_serial,
     move=move_serial,
     record=record_serial,

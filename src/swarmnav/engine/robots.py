@@ -88,12 +88,13 @@ def robot_arrays(scenario: Scenario, pos: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def filter_params(spec: Avoidance | None, bound: float) -> np.ndarray:
-    """The safety filter's ``params`` (:mod:`.avoidance`: D, gamma, reach, speed bound) for
-    ``[avoidance]`` ``spec`` with the speed bound ``bound`` (m/s, ``U_leader``); zeros
-    without it."""
-    params = np.zeros(4)
+    """The safety filter's ``params`` (:mod:`.avoidance`: D, gamma, reach, speed bound, the
+    monitors' radius) for ``[avoidance]`` ``spec`` with the speed bound ``bound`` (m/s,
+    ``U_leader``); zeros without it."""
+    params = np.zeros(5)
     if spec is not None:
-        params[:] = (spec.distance, spec.gamma, spec.distance + 2 * bound * spec.horizon, bound)
+        reach = spec.distance + 2 * bound * spec.horizon
+        params[:] = (spec.distance, spec.gamma, reach, bound, reach)
     return params
 
 
