@@ -28,6 +28,11 @@ ENGINE = [
     "tests/engine/test_reference.py",
     "tests/engine/test_engine_small.py",
 ]
+ROBOT_FILTER = [
+    "tests/method/test_controller.py::test_the_filter_shares_the_avoidance_by_what_the_neighbour_is",
+    "tests/method/test_controller.py::test_obstacles_are_avoided_from_the_robots_own_position",
+]
+"""The hand-derived cases of the per-robot filter: each share of a sensed agent's constraint."""
 TESTS = {
     METHOD + "parameters.py": ["tests/method/test_parameters.py", *LAW, *ENGINE],
     METHOD + "law.py": LAW,
@@ -39,7 +44,7 @@ TESTS = {
     METHOD + "placement.py": [*PLACEMENT, "tests/engine/test_engine_small.py"],
     METHOD + "leader.py": ["tests/method/test_leader.py", *ENGINE],
     METHOD + "sensing_noise.py": ["tests/method/test_sensing_noise.py"],
-    METHOD + "avoidance_compiled.py": ["tests/method/test_avoidance_filter.py"],
+    METHOD + "avoidance_compiled.py": ["tests/method/test_avoidance_filter.py", *ROBOT_FILTER],
     "src/swarmnav/engine/loop.py": ENGINE,
     "src/swarmnav/engine/driver.py": ENGINE,
 }

@@ -11,7 +11,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from swarmnav.method.guarantees import LIMIT
 from swarmnav.method.parameters import PARAMETER_NAMES
+from swarmnav.method.sensing_noise import missed, noisy
 
 # One list per parameter, one entry per follower 1..10.
 TABLE_1 = {
@@ -29,6 +33,26 @@ TABLE_1 = {
 def table_1_row(number: int) -> dict[str, float]:
     """Follower ``number`` (1-based) of Table 1 as follower keys."""
     return {name: TABLE_1[name][number - 1] for name in PARAMETER_NAMES}
+
+
+def sensed_by(
+    robot: int, hist: list[np.ndarray], tick: int, sensing: tuple, rho: float
+) -> dict[int, np.ndarray]:
+    """What follower ``robot`` (sensing radius ``rho``, m) senses at ``tick`` in the engine's
+    model, from the true positions of every tick so far (``hist``), drawn one by one from
+    :mod:`swarmnav.method.sensing_noise`: displacements ``delay`` ticks old, noisy, not
+    missed, within the sensing radius (the guarantees' tolerance). ``sensing`` is ``(noise
+    per agent, delay per agent in ticks, dropout, seed)``, as ``FollowerBank._sensing``."""
+    noise, delay, dropout, seed = sensing
+    old = hist[max(0, tick - int(delay[robot]))]
+    found = {}
+    for j in range(len(old)):
+        if j == robot or missed(seed, tick, robot, j, dropout):
+            continue
+        d = np.array(noisy(seed, tick, robot, j, *(old[j] - old[robot]), noise[robot]))
+        if np.linalg.norm(d) <= rho * LIMIT:
+            found[j] = d
+    return found
 
 
 DELETE = object()

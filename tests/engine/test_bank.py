@@ -5,13 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import table_1_row
+from helpers import sensed_by, table_1_row
 
 import swarmnav as sn
 from swarmnav.engine.bank import bank_tick_exhaustive
 from swarmnav.method.controller import FollowerController
-from swarmnav.method.guarantees import LIMIT
-from swarmnav.method.sensing_noise import missed, noisy
 from swarmnav.scenario.scenario import scenario_dict, scenario_from_dict
 
 NOISY = {"noise": 0.02, "delay": 0.04, "dropout": 0.05}
@@ -104,22 +102,6 @@ def test_bank_keeps_its_followers_out_of_an_obstacle_of_the_scenario_as_the_engi
     assert np.linalg.norm(ideal.positions[:, who] - centre, axis=1).min() == 0.0
 
 
-def sensed_by(robot: int, hist: list[np.ndarray], tick: int, bank: sn.FollowerBank) -> dict:
-    """What follower ``robot`` senses at ``tick`` in the bank's model, drawn one by one from
-    :mod:`swarmnav.method.sensing_noise`: displacements ``delay`` ticks old, noisy, not
-    missed, within the sensing radius (the guarantees' tolerance)."""
-    noise, delay, dropout, seed = bank._sensing
-    old = hist[max(0, tick - int(delay[robot]))]
-    found = {}
-    for j in range(len(old)):
-        if j == robot or missed(seed, tick, robot, j, dropout):
-            continue
-        d = np.array(noisy(seed, tick, robot, j, *(old[j] - old[robot]), noise[robot]))
-        if np.linalg.norm(d) <= bank.followers[robot - 1].sensing_radius * LIMIT:
-            found[j] = d
-    return found
-
-
 @pytest.mark.parametrize(
     ("sensing", "lost"), [(None, "stop"), (NOISY, "hold")], ids=["ideal", "noisy-hold"]
 )
@@ -138,7 +120,8 @@ def test_bank_agrees_robot_by_robot_with_the_follower_controller(sensing, lost):
         hist.append(pos.copy())
         commands = bank.step(pos)
         for i, robot in enumerate(robots, start=1):
-            own = robot.step(t, sensed_by(i, hist, tick, bank), position=pos[i])
+            sensed = sensed_by(i, hist, tick, bank._sensing, robot.follower.sensing_radius)
+            own = robot.step(t, sensed, position=pos[i])
             np.testing.assert_allclose(commands[i - 1], own, rtol=0, atol=1e-9)
         leader = scenario.leader.velocity_at(t)  # constant over a tick on this path
         pos = pos + 0.02 * np.vstack([leader, commands])

@@ -20,7 +20,17 @@ import numpy as np
 from numba import njit, prange
 
 from ..method.avoidance import SEPARATION_MONITORS
-from ..method.avoidance_compiled import add_constraint, obstacle_distance, safe_command
+from ..method.avoidance_compiled import (
+    AT_REST,
+    FULL_SHARE,
+    HALF_SHARE,
+    add_constraint,
+    add_obstacle_constraints,
+    agent_constraint,
+    in_reach,
+    obstacle_distance,
+    safe_command,
+)
 from ..method.guarantees import LIMIT, VIOLATION_TOLERANCE
 from ..method.parameters import MIN, RHO
 from ..method.selection_compiled import NO_TARGET
@@ -120,26 +130,21 @@ def filter_follower(
                 continue
             seen, dx, dy, dz = detects(table, sensing, hist, s, i, j, tick, exists)
             r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if not seen or r >= reach or r <= 0.0:
+            if not seen or not in_reach(r, reach):
                 continue
-            ax, ay, az = -dx / r, -dy / r, -dz / r
-            gap = r - distance
+            share, vx, vy, vz = AT_REST, 0.0, 0.0, 0.0
             if j == 0 or moving[j]:
+                share = FULL_SHARE if j == 0 else HALF_SHARE
                 vx, vy, vz = _sensed_velocity(sensing, hist, s, tick, tick_steps, dt, i, j,
                                               ox, oy, oz)  # fmt: skip
-                if j == 0:
-                    bound = -gamma * gap + ax * vx + ay * vy + az * vz
-                else:  # the half of the slack at the last tick's velocities
-                    bound = 0.5 * (-gamma * gap + ax * (vx + ox) + ay * (vy + oy) + az * (vz + oz))
-            else:
-                bound = -gamma * gap
+            ax, ay, az, bound = agent_constraint(
+                dx, dy, dz, r, distance, gamma, share, ox, oy, oz, vx, vy, vz
+            )
             count = add_constraint(rows, count, ax, ay, az, bound)
-    rho = table[i, RHO]
-    for k in range(obstacles.shape[0]):
-        signed, nx, ny, nz = obstacle_distance(obstacles[k], pos[i, 0], pos[i, 1], pos[i, 2])
-        if signed > rho or signed >= reach:
-            continue  # not sensed, or too far to constrain any command
-        count = add_constraint(rows, count, nx, ny, nz, -gamma * (signed - distance))
+    count = add_obstacle_constraints(
+        rows, count, obstacles, pos[i, 0], pos[i, 1], pos[i, 2], table[i, RHO], reach,
+        distance, gamma,
+    )  # fmt: skip
     return safe_command(ux, uy, uz, rows, count, params[SPEED])
 
 

@@ -108,6 +108,35 @@ def _box_like(q1, q2, q3, e1x, e1y, e1z, e2x, e2y, e2z, e3x, e3y, e3z):
     return q3, e3x, e3y, e3z
 
 
+AT_REST, FULL_SHARE, HALF_SHARE = 0, 1, 2
+"""How a sensed agent shares the avoidance (:func:`agent_constraint`): it does not move (a
+follower at rest or halted), it moves and does not cooperate (the leader: the follower takes
+it all), it is another moving follower (each takes half)."""
+
+
+@njit(cache=True, inline="always")
+def in_reach(r, reach):
+    """Whether an agent sensed at distance ``r`` (m) can constrain a command: within the
+    filter's reach ``D + 2 U horizon`` (m; a farther one cannot bind any ``|u| <= U``)."""
+    return 0.0 < r < reach
+
+
+@njit(cache=True, inline="always")
+def agent_constraint(dx, dy, dz, r, distance, gamma, share, ox, oy, oz, vx, vy, vz):
+    """The constraint ``a . u >= b`` of an agent sensed at displacement ``d`` (m, ``r =
+    |d| > 0``): returns ``(ax, ay, az, b)`` with ``a = -d / r`` and ``h = r - D``, and ``b``
+    by ``share``: ``-gamma h`` (:data:`AT_REST`), ``-gamma h + a . v`` (:data:`FULL_SHARE`)
+    or ``(-gamma h + a . (o + v)) / 2`` (:data:`HALF_SHARE`), with ``o`` the follower's own
+    velocity and ``v`` the agent's as sensed, both over the last tick (m/s)."""
+    ax, ay, az = -dx / r, -dy / r, -dz / r
+    gap = r - distance
+    if share == FULL_SHARE:
+        return ax, ay, az, -gamma * gap + ax * vx + ay * vy + az * vz
+    if share == HALF_SHARE:  # the half of the slack at the last tick's velocities
+        return ax, ay, az, 0.5 * (-gamma * gap + ax * (vx + ox) + ay * (vy + oy) + az * (vz + oz))
+    return ax, ay, az, -gamma * gap
+
+
 @njit(cache=True, inline="always")
 def add_constraint(rows, count, ax, ay, az, b):
     """Add ``a . u >= b`` to the constraints ``rows[:count]`` (columns ``ax, ay, az, b`` and
@@ -124,6 +153,20 @@ def add_constraint(rows, count, ax, ay, az, b):
         if rows[k, 3] >= b:
             return count
     rows[k, 0], rows[k, 1], rows[k, 2], rows[k, 3] = ax, ay, az, b
+    return count
+
+
+@njit(cache=True, inline="always")
+def add_obstacle_constraints(rows, count, obstacles, x, y, z, rho, reach, distance, gamma):
+    """Add ``a . u >= -gamma (s - D)`` for every obstacle (rows of
+    :func:`swarmnav.method.avoidance.obstacle_rows`) whose signed distance ``s`` (m) from
+    the follower at ``(x, y, z)`` is at most its sensing radius ``rho`` and below the reach
+    (m), ``a`` the outward normal (:func:`add_constraint`). Returns the new count."""
+    for k in range(obstacles.shape[0]):
+        signed, nx, ny, nz = obstacle_distance(obstacles[k], x, y, z)
+        if signed > rho or signed >= reach:
+            continue  # not sensed, or too far to constrain any command
+        count = add_constraint(rows, count, nx, ny, nz, -gamma * (signed - distance))
     return count
 
 

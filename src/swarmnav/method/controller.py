@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import math
 import zlib
-from collections.abc import Hashable, Mapping
+from collections.abc import Collection, Hashable, Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .avoidance import Avoidance
 from .law import control_law
 from .parameters import Follower
+from .robot_filter import RobotFilter
 from .selection import choose_target
 
 
@@ -34,11 +37,24 @@ class FollowerController:
         since (then zero); a scenario's ``[control] on_lost_target``.
     lost_timeout : float
         Seconds a lost target is steered on with ``"hold"``.
+    avoidance : Avoidance or None
+        A safety filter on every command (a scenario's ``[avoidance]`` and
+        ``[[obstacles]]``, ``Scenario.avoidance``): the command nearest the law's that keeps
+        every sensed agent and every obstacle at least ``distance`` away, as the engine
+        filters (docs/avoidance.md; :mod:`.robot_filter` says what it needs beyond
+        displacements). Off by default.
+    speed_bound : float
+        With ``avoidance``, the bound (m/s) on every filtered command: the swarm's
+        ``U_leader`` (``Scenario.leader_speed_bound``), as the engine's filter.
+    leader : hashable
+        With ``avoidance``, the id of the leader in ``sensed`` (the engine's is 0): the
+        follower takes all of the avoidance from it.
 
     State: ``target`` (id of the agent followed, ``None`` until selected), ``u_prime``
     (``U'``, m/s), ``t_select`` (s, interpolated crossing instant, ``None`` until selected),
     ``target_lost`` (whether the target was not sensed at the last tick), ``lost_since`` (s,
-    when it was last lost; ``None`` while sensed).
+    when it was last lost; ``None`` while sensed), ``filter_active`` (whether the safety
+    filter changed the command at the last tick).
 
     Each :meth:`step` takes the ids and relative displacements ``x_j - x_self`` (m) of the
     agents within the sensing radius, and "up"; all vectors in one frame whose orientation
@@ -54,9 +70,22 @@ class FollowerController:
         gains: str = "paper",
         on_lost_target: str = "stop",
         lost_timeout: float = 1.0,
+        avoidance: Avoidance | None = None,
+        speed_bound: float | None = None,
+        leader: Hashable = 0,
     ) -> None:
         if on_lost_target not in ("stop", "hold"):
             raise ValueError(f"on_lost_target must be 'stop' or 'hold' (got {on_lost_target!r})")
+        self.filter: RobotFilter | None = None
+        if avoidance is not None:
+            if not isinstance(avoidance, Avoidance):
+                raise ValueError(f"avoidance must be an Avoidance or None (got {avoidance!r})")
+            if not (isinstance(speed_bound, int | float) and math.isfinite(speed_bound)):
+                raise ValueError(f"speed_bound must be a finite number of m/s with avoidance "
+                                 f"(got {speed_bound!r})")  # fmt: skip
+            if speed_bound <= 0:
+                raise ValueError(f"speed_bound must be > 0 m/s (got {speed_bound!r})")
+            self.filter = RobotFilter(avoidance, speed_bound, follower.sensing_radius, leader)
         self.follower = follower
         self.gains = gains
         self.robot_id = int(robot_id)
@@ -73,8 +102,14 @@ class FollowerController:
         self._last_seen: np.ndarray | None = None
         self._seen_from: np.ndarray | None = None
         self._position = np.zeros(3)
+        self._own_velocity = np.zeros(3)
         self._command = np.zeros(3)
         self._time: float | None = None
+
+    @property
+    def filter_active(self) -> bool:
+        """Whether the safety filter changed the command at the last tick."""
+        return self.filter is not None and self.filter.active
 
     def step(
         self,
@@ -82,6 +117,7 @@ class FollowerController:
         sensed: Mapping[Hashable, ArrayLike],
         up: ArrayLike = (0.0, 0.0, 1.0),
         position: ArrayLike | None = None,
+        following: Collection[Hashable] | None = None,
     ) -> np.ndarray:
         """Velocity command (m/s, shape (3,)) at control tick ``t`` (s), held until the next.
 
@@ -93,25 +129,53 @@ class FollowerController:
         robot's own motion since, for ``lost_timeout`` s. ``position`` (m) is the robot's own
         position in the same frame, from its odometry; without it, the robot's motion is
         taken as its commands times the time between ticks.
+
+        With ``avoidance``, once it has a target, the command goes through the safety
+        filter: its own velocity over the last tick is read from ``position`` (or its last
+        command), the obstacles are sensed from ``position``, which must then be given in
+        their frame, and ``following`` holds the ids of the sensed agents that follow a
+        target (moving followers: the two take half each); a sensed agent not in it, other
+        than the leader, is taken at rest. Without ``following``, every sensed agent is
+        taken as not cooperating (the follower takes all of the avoidance).
         """
+        sensed = {key: np.asarray(d, dtype=float) for key, d in sensed.items()}
+        if self.filter is not None and len(self.filter.obstacles) and position is None:
+            raise ValueError("position (the robot's, in the obstacles' frame) is needed to "
+                             "avoid obstacles")  # fmt: skip
         self._track_position(t, position)
+        velocity = self._law_command(t, sensed, up)
+        if self.filter is not None:
+            if velocity is not None:
+                velocity = self.filter.command(
+                    velocity, t, sensed, self._own_velocity, self._position, following
+                )
+            self.filter.remember(t, sensed)
+        return self._commanded(np.zeros(3) if velocity is None else velocity)
+
+    def _law_command(
+        self, t: float, sensed: Mapping[Hashable, np.ndarray], up: ArrayLike
+    ) -> np.ndarray | None:
+        """The paper's command (m/s), zero while the target is lost; None without a target."""
         if self.target is None:
             self._select(t, sensed)
             if self.target is None:
-                return self._commanded(np.zeros(3))
+                return None
         displacement = self._target_displacement(t, sensed)
         if displacement is None:
-            return self._commanded(np.zeros(3))
+            return np.zeros(3)
         velocity, self.u_prime = control_law(
             self.follower, displacement, self.u_prime, up, self.gains
         )
-        return self._commanded(velocity)
+        return velocity
 
     def _track_position(self, t: float, position: ArrayLike | None) -> None:
+        before = self._position
         if position is not None:
             self._position = np.asarray(position, dtype=float).copy()
         elif self._time is not None:
             self._position = self._position + self._command * (t - self._time)
+        if self._time is not None and t != self._time:
+            self._own_velocity = (self._position - before) / (t - self._time)
         self._time = t
 
     def _commanded(self, velocity: np.ndarray) -> np.ndarray:
