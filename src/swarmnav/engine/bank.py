@@ -263,7 +263,9 @@ class FollowerBank:
     avoidance : Avoidance or None
         The safety filter's distance ``D``, horizon and obstacles (a scenario's
         ``[avoidance]`` and ``[[obstacles]]``): every command is filtered as in the engine,
-        from what the follower senses, with the speed bound ``U_leader`` of the followers.
+        from what the follower senses, with the speed bound ``U_leader`` of the followers;
+        :class:`~swarmnav.method.controller.FollowerController` with the same ``avoidance``
+        filters one robot alike (docs/avoidance.md says where the two can part: dropout).
 
     Each :meth:`step` takes every agent's true position (row 0 the leader) and returns the
     followers' velocity commands, shape (n, 3), m/s, in the frame of the positions ("up" is
@@ -388,6 +390,14 @@ class FollowerBank:
         """Per follower (shape (n,)): whether the safety filter changed its command at the last
         tick (never without ``avoidance``)."""
         return self._avoid[5][1:, ACTIVE].copy()
+
+    @property
+    def filter_monitors(self) -> tuple[np.ndarray, np.ndarray]:
+        """The safety filter's monitors per agent (row 0 the leader), the bank's own arrays,
+        updated at every tick: columns :data:`swarmnav.engine.avoidance.FOLLOWER_COLUMNS`
+        (seconds the filter acted, its largest change, m/s, and when first, s) and the flags
+        :data:`~swarmnav.engine.avoidance.FLAG_COLUMNS`."""
+        return self._avoid[4], self._avoid[5]
 
     @property
     def max_command_speed_ratio(self) -> np.ndarray:

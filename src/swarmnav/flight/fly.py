@@ -5,8 +5,9 @@ Each control tick (``1 / rate`` s): the drones' true positions (the leader's fro
 or from its own drone) go to the bank, which senses through the scenario's ``[sensing]`` model
 and returns the commands that the drones then track for a tick (:class:`.quadrotors.Quadrotors`).
 The monitors of the loop of imperfect robots (distance, speed and acceleration on the true
-state, the command ratios, leader semi-connectivity) run on the true state at every tick, and
-frames are recorded as ``run`` records them, so the result is a
+state, the command ratios, leader semi-connectivity) run on the true state at every tick, with
+``[avoidance]`` so do its separation monitors (:func:`separation_arrays`), and frames are
+recorded as ``run`` records them, so the result is a
 :class:`~swarmnav.results.result.SimulationResult` of a scenario whose ``dt`` is the control
 period. :func:`compare` sets it beside the ideal robots' run at the same rate.
 """
@@ -22,10 +23,11 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..engine.avoidance import REACH, existing_agents, separation_serial
 from ..engine.bank import FollowerBank
 from ..engine.driver import assemble_result, chunk_metrics, simulate
 from ..engine.robot_loop import move_serial, record_serial
-from ..engine.robots import RobotState
+from ..engine.robots import RobotState, avoidance_arrays
 from ..engine.state import EngineState
 from ..engine.storage import frames_between
 from ..frames.metrics import METRIC_NAMES, MetricsTracker
@@ -34,6 +36,7 @@ from ..method.imperfections import ACTUATION_IDEAL
 from ..method.parameters import RHO
 from ..results.result import SimulationResult
 from ..scenario.scenario import Scenario
+from ..util import grid
 from .quadrotors import DEFAULT_DRONE, DEFAULT_DYNAMICS, PHYSICS_HZ, Quadrotors
 
 LEADER_MODES = ("path", "drone")
@@ -110,6 +113,33 @@ def _observe(table, k, period, bound, pos, vel, true_vel, monitors, frames, writ
     return disconnected
 
 
+def separation_arrays(flown: Scenario, bank: FollowerBank) -> dict[str, np.ndarray]:
+    """The safety filter's arrays of a flight (:func:`swarmnav.engine.robots.avoidance_arrays`)
+    with the bank's own per-follower monitors (:attr:`FollowerBank.filter_monitors`): what
+    :func:`swarmnav.engine.driver.assemble_result` reports. Empty without ``[avoidance]``."""
+    if flown.avoidance is None:
+        return {}
+    arrays = avoidance_arrays(flown, flown.n + 1)
+    arrays["avoid_followers"], arrays["avoid_flags"] = bank.filter_monitors
+    return arrays
+
+
+def _separate(table: np.ndarray, pos: np.ndarray, t: float, target: np.ndarray, arrays) -> None:
+    """The engine's separation monitors (:func:`swarmnav.engine.avoidance.separation_serial`)
+    at tick time ``t`` (s) on the flown positions ``pos`` (m), after the tick's commands, on a
+    grid of cells of the filter's reach ``D + 2 U horizon`` (m): every pair closer than that
+    is seen at every tick, farther ones at the frames' swarm metrics."""
+    params = arrays["avoid_params"]
+    exists = np.ones(len(pos), dtype=np.bool_)
+    inv_cell = 1.0 / params[REACH]
+    starts, items, mask = grid.build(pos, existing_agents(exists), inv_cell)
+    separation_serial(
+        table, pos, exists, target, t, (starts, items, mask, inv_cell), params,
+        arrays["obstacles"], arrays["avoid_followers"], arrays["avoid_flags"],
+        arrays["avoid_run"], arrays["avoid_obstacles"],
+    )  # fmt: skip
+
+
 def flight_scenario(scenario: Scenario, rate: float, duration: float | None) -> Scenario:
     """``scenario`` as flown: ``dt`` the control period ``1 / rate`` (s), ``[control] rate``
     that rate, frames as close to its own recording interval as whole ticks allow."""
@@ -175,6 +205,7 @@ def fly(
     quads = Quadrotors(flown.positions[drones] + lift, drone, dynamics, period)
     quads.hover(HOVER)  # also compiles the simulator's step
     bank = FollowerBank.from_scenario(flown, rate=rate)
+    separation = separation_arrays(flown, bank)
     n_agents = flown.n + 1
     state = RobotState(**vars(EngineState.initial(flown.positions)))
     exists, halted = np.ones(n_agents, dtype=np.bool_), np.zeros(n_agents, dtype=np.bool_)
@@ -201,9 +232,11 @@ def fly(
                         monitors, frames, frame, graph)  # fmt: skip
         state.disconnected_at = min(state.disconnected_at, lost)
         written += frame >= 0
+        commands = bank.step(pos)  # at the last tick too, as the engine's last step
+        if separation:
+            _separate(flown.table, pos, t, bank.target, separation)
         if k == ticks:
             break
-        commands = bank.step(pos)
         leader_pos = leader_pos + period * leader_vel
         if leader == "drone":  # it tracks its path, its velocity as feed-forward
             quads.command(np.vstack([leader_vel, commands]), drone_pos, leader_pos + lift)
@@ -217,6 +250,7 @@ def fly(
         "max_cmd_speed2": bank.max_command_speed_ratio**2,
         "max_cmd_accel2": bank.max_command_accel_ratio**2,
         "lost_time": bank.lost_time,
+        **separation,
     }
     tracker = MetricsTracker(flown.table[:, RHO])
     metrics = chunk_metrics(flown, state, frames, 0, tracker)
