@@ -16,7 +16,7 @@ the target. Every follower keeps one colour across all figures.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -30,6 +30,7 @@ from matplotlib.ticker import MaxNLocator
 
 from ..util.atomic import atomic_path
 from .marks import BAND_ABOVE, envelope, manoeuvres, mark_manoeuvres
+from .obstacle_figure import plot_obstacles
 from .style import LEGEND_MAX, drawn_followers, follower_colors
 from .tree_figure import plot_target_tree
 
@@ -382,23 +383,37 @@ def plot_min_pair_distance(result: SimulationResult, ax: Axes | None = None) -> 
     it was evaluated, against time (s), with the avoidance distance ``D`` of the scenario's
     ``[avoidance]`` dashed (no two agents closer than it). See
     :mod:`swarmnav.frames.metrics` for the metric and :data:`AVOIDANCE_FIGURES`."""
+    return plot_min_pair_distances({"least pair distance": result}, ax)
+
+
+def plot_min_pair_distances(
+    results: Mapping[str, SimulationResult], ax: Axes | None = None
+) -> Figure:
+    """:func:`plot_min_pair_distance` of several runs on one axes, each labelled by its key
+    (runs of one leader path, such as a scenario with and without ``[avoidance]``: the
+    manoeuvres marked are those of the first; each drawn thinner over the one before, so
+    where two agree both show), and each run's ``D`` dashed."""
     from ..frames.metrics import result_metrics
 
     fig, ax = _axes(ax)
-    gaps = result_metrics(result)["min_pair_distance"]
-    evaluated = np.isfinite(gaps)
-    times = np.asarray(result.times)[evaluated]
-    ax.plot(times, gaps[evaluated], color="tab:blue", lw=1.2, label="least pair distance")
-    spec = result.scenario.avoidance
-    if spec is not None:
-        label = f"D = {spec.distance:.3g} m"
-        ax.axhline(spec.distance, color="black", ls="--", lw=1.0, label=label)
-    top = max([spec.distance if spec is not None else 0.0, *gaps[evaluated]], default=1.0)
+    tops = [0.0]
+    for k, (label, result) in enumerate(results.items()):
+        gaps = result_metrics(result)["min_pair_distance"]
+        evaluated = np.isfinite(gaps)
+        times = np.asarray(result.times)[evaluated]
+        width = 1.2 + 1.2 * (len(results) - 1 - k)  # over the one before, thinner
+        ax.plot(times, gaps[evaluated], color=f"C{k}", lw=width, label=label)
+        tops += list(gaps[evaluated])
+    distances = {r.scenario.avoidance.distance for r in results.values() if r.scenario.avoidance}
+    for distance in sorted(distances):
+        label = f"D = {distance:.3g} m"
+        ax.axhline(distance, color="black", ls="--", lw=1.0, label=label)
+    top = max([*distances, *tops])
     ax.set_ylim(bottom=0.0, top=1.1 * top if top > 0.0 else 1.0)
     ax.set_ylabel("distance [m]")
     ax.set_title("Least distance between two agents", fontsize="medium")
-    _time_axis(result, ax)
-    ax.legend(loc="upper right", fontsize="small")
+    _time_axis(next(iter(results.values())), ax)
+    ax.legend(loc="best", fontsize="small")
     return fig
 
 
@@ -445,14 +460,18 @@ FILE_STEMS = {
 AVOIDANCE_FIGURES: dict[str, PlotFunction] = {"min_pair_distance": plot_min_pair_distance}
 """The figures of a scenario with ``[avoidance]`` only, after :data:`FIGURES`."""
 FILE_STEMS["min_pair_distance"] = "fig8_min_pair_distance"
+OBSTACLE_FIGURES: dict[str, PlotFunction] = {"obstacles": plot_obstacles}
+"""The figures of a scenario with ``[[obstacles]]`` only, after :data:`AVOIDANCE_FIGURES`."""
+FILE_STEMS["obstacles"] = "fig9_obstacles"
 
 
 def figures_of(result: SimulationResult) -> dict[str, PlotFunction]:
-    """The figures of ``result``: :data:`FIGURES`, and :data:`AVOIDANCE_FIGURES` when its
-    scenario has ``[avoidance]``."""
-    if result.scenario.avoidance is None:
+    """The figures of ``result``: :data:`FIGURES`, :data:`AVOIDANCE_FIGURES` when its
+    scenario has ``[avoidance]``, and :data:`OBSTACLE_FIGURES` when it has ``[[obstacles]]``."""
+    spec = result.scenario.avoidance
+    if spec is None:
         return FIGURES
-    return {**FIGURES, **AVOIDANCE_FIGURES}
+    return {**FIGURES, **AVOIDANCE_FIGURES, **(OBSTACLE_FIGURES if spec.obstacles else {})}
 
 
 def plot_all(result: SimulationResult) -> dict[str, Figure]:
@@ -464,8 +483,8 @@ def write_figures(
     result: SimulationResult, out_dir: str | os.PathLike[str], fmt: str = "png", dpi: int = 150
 ) -> list[Path]:
     """Write every figure of :func:`figures_of` into ``out_dir`` as ``<stem>.<fmt>``
-    (:data:`FILE_STEMS`: ``fig5a_trajectories`` ... ``fig7_target_tree``, and with
-    ``[avoidance]`` ``fig8_min_pair_distance``).
+    (:data:`FILE_STEMS`: ``fig5a_trajectories`` ... ``fig7_target_tree``, with
+    ``[avoidance]`` ``fig8_min_pair_distance`` and with ``[[obstacles]]`` ``fig9_obstacles``).
 
     ``fmt`` is ``png``, ``svg`` or ``pdf``; ``dpi`` applies to raster output. ``out_dir`` is
     created if missing. Each file is written under a temporary name in ``out_dir`` and then
