@@ -28,6 +28,10 @@ NOT_EXECUTED = {
     "python benchmarks/bench_engine.py": "times the NumPy reference engine (about 30 s)",
     "python benchmarks/bench_metrics.py": "times the swarm metrics on swarms of up to 100,000",
     "python benchmarks/bench_startup.py": "times cold and cached start-up in fresh processes",
+    "swarmnav run examples/obstacle_field.toml --out field": "runs from the repository's root "
+    "(tests/cli/test_obstacle_field.py runs it)",
+    "python examples/avoidance_figures.py docs/figures": "writes the README's figures "
+    "(tests/test_examples.py runs it into a temporary folder)",
 }
 """Commands of the README's sh blocks that the test does not run, and why."""
 

@@ -118,7 +118,8 @@ def test_an_envelope_flown_on_crazyflow(folder, tmp_path):
 
 def test_an_envelope_on_crazyflow_leaves_the_actuation_axis_out(folder):
     plan = plan_envelope(folder / "three.toml", runs=1, backend="crazyflow")
-    assert plan.names == [p for p in AXES if p != "actuation.time_constant"] + ["grid"]
+    flown = [p for p, a in AXES.items() if a.default and p != "actuation.time_constant"]
+    assert plan.names == [*flown, "grid"]
     assert plan.sweep("sensing.delay").backend == "crazyflow"
     assert "actuation.time_constant" in plan_envelope(folder / "three.toml", runs=1).names
 

@@ -83,7 +83,8 @@ def test_theorem1_margin_of_table_1():
 
 def test_default_plan_runs_every_axis_and_the_grid():
     plan = plan_envelope("paper", runs=2)
-    assert list(plan.values) == list(AXES)
+    assert list(plan.values) == [p for p, a in AXES.items() if a.default]
+    assert list(plan.values) == list(AXES)[:6]  # avoidance.distance only when named
     assert plan.values["sensing.noise"] == list(AXES["sensing.noise"].values)
     assert plan.names[-1] == GRID
     assert plan.grid == {p: list(AXES[p].values) for p in ("sensing.noise", "leader.speed_factor")}

@@ -81,9 +81,11 @@ def envelope(
 
     Axes: sensing.noise, sensing.delay, sensing.dropout, control.rate,
     actuation.time_constant, leader.speed_factor, and the grid sensing.noise x
-    leader.speed_factor. Noise and dropout (and the grid) run at the scenario's control.rate,
-    or 50 Hz when it sets none. Writes DIR/envelope.json, DIR/held_fraction.png and
-    DIR/noise_speed.png; running the same command again resumes. With --backend crazyflow
+    leader.speed_factor; avoidance.distance (the safety filter's D, 0 for none) only when
+    --only or --axis names it. Noise and dropout (and the grid) run at the scenario's
+    control.rate, or 50 Hz when it sets none. Writes DIR/envelope.json, DIR/held_fraction.png,
+    DIR/noise_speed.png and, for avoidance.distance, DIR/avoidance_distance.png; running the
+    same command again resumes. With --backend crazyflow
     every run is a flight on simulated quadrotors (actuation.time_constant is not run: the
     drone is the actuation). Exit status 0 when done
     (the envelope is a measurement: 1 is not used), 2 on bad input (nothing written), 130
@@ -146,8 +148,12 @@ class _Display(RunsDisplay):
 
 
 def _print_envelope(result: dict[str, Any], plan: Any, out: Path, line: str) -> None:
+    from ..studies.sweep_file import AVOIDANCE_DISTANCE
+
     console = Console()
     console.print(_axes_table(result))
+    if AVOIDANCE_DISTANCE in result["axes"]:
+        console.print(_separation_table(result["axes"][AVOIDANCE_DISTANCE]))
     if "grid" in result:
         console.print(_grid_table(result["grid"]))
     per_tick = [n for n in ("sensing.noise", "sensing.dropout") if n in result["axes"]]
@@ -211,6 +217,48 @@ def _axes_table(result: dict[str, Any]) -> Table:
                 end_section=k == len(rows) - 1,
             )
     return table
+
+
+def _separation_table(data: dict[str, Any]) -> Table:
+    """Per avoidance distance D: the runs without a contact, the least distances and the
+    contacts, each guarantee's largest ratio and the runs that stayed connected (the column
+    of the least obstacle distance only where there are obstacles)."""
+    guarantees = data["guarantees"]
+    columns: dict[str, list[str]] = {
+        "D": [f"{v:g}" for v in data["values"]],
+        "free": _counts(guarantees["collision_free"]["held"], data["runs"]),
+        "pair": [_number(v, 4) for v in data["min_pair_distance"]],
+        "obstacle": [_number(v, 4) for v in data["min_obstacle_distance"]],
+        "contacts": ["-" if c is None else str(c) for c in data["contacts"]],
+        **{
+            label: [_number(v, 5) for v in guarantees[name]["max_ratio"]]
+            for name, label in (("distance", "r/rho"), ("speed", "|u|/U_L"))
+        },
+        "|du/dt|/A": [_number(v, 5) for v in guarantees["acceleration"]["max_ratio"]],
+        "connected": _counts(guarantees["connectivity"]["held"], data["runs"]),
+    }
+    if all(v is None for v in data["min_obstacle_distance"]):
+        del columns["obstacle"]
+    table = Table(
+        *columns,
+        title="avoidance.distance D (m): runs collision-free (free) and connected, least "
+        "distances (m), contacts closer than D, largest ratios (a guarantee broke above 1)",
+        box=box.SIMPLE_HEAD,
+        pad_edge=False,
+        show_edge=False,
+        collapse_padding=True,  # 80 columns wide with the obstacle column
+    )
+    for row in zip(*columns.values(), strict=True):
+        table.add_row(*row)
+    return table
+
+
+def _counts(held: list[int | None], runs: list[int]) -> list[str]:
+    return ["-" if h is None else f"{h}/{n}" for h, n in zip(held, runs, strict=True)]
+
+
+def _number(value: float | None, digits: int) -> str:
+    return "-" if value is None else f"{value:.{digits}g}"
 
 
 def _grid_table(grid: dict[str, Any]) -> Table:

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 INTEGRATOR, CRAZYFLOW = "integrator", "crazyflow"
 BACKENDS = (INTEGRATOR, CRAZYFLOW)
 NOT_FLOWN = {
+    "avoidance": "a flight has no safety filter or separation monitors yet",
     "actuation": "a flight's actuation is the quadrotor itself",
     "faults": "a flight does not model [[faults]]",
     "simulation.dt": "a flight steps in its control period, 1 / control.rate",

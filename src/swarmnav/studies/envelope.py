@@ -20,7 +20,7 @@ so an envelope resumes as a sweep does::
       plan.json        what the envelope is (a re-run with another plan is refused)
       sweeps/NAME/     one sweep results folder per axis (sensing-noise, ...) and the grid
       envelope.json    the envelope, written once every run is recorded
-      held_fraction.png, noise_speed.png
+      held_fraction.png, noise_speed.png, avoidance_distance.png (with that axis)
 """
 
 from __future__ import annotations
@@ -48,20 +48,22 @@ from .runner import SweepProgress, run_sweep
 from .store import load_sweep
 from .summary import slug
 from .sweep import RunSpec, Sweep
-from .sweep_file import sweep_from_dict
+from .sweep_file import AVOIDANCE_DISTANCE, sweep_from_dict
 
 
 @dataclass(frozen=True)
 class Axis:
     """One imperfection to vary: its dotted ``path``, default ``values``, ``unit``, whether a
-    larger value is safer (the safe edge is then a minimum), and whether its draws happen per
-    control tick (it then needs a control rate)."""
+    larger value is safer (the safe edge is then a minimum), whether its draws happen per
+    control tick (it then needs a control rate), and whether it runs when no axis is named
+    (``default``; else only when ``--only`` or ``--axis`` names it)."""
 
     path: str
     values: tuple[float, ...]
     unit: str
     larger_is_safer: bool = False
     per_tick: bool = False
+    default: bool = True
 
 
 AXES: dict[str, Axis] = {
@@ -73,9 +75,12 @@ AXES: dict[str, Axis] = {
         Axis("control.rate", (5.0, 10.0, 20.0, 50.0, 100.0), "Hz", larger_is_safer=True),
         Axis("actuation.time_constant", (0.02, 0.05, 0.1, 0.2, 0.5), "s"),
         Axis("leader.speed_factor", (0.5, 0.6, 0.7, 0.8, 0.9, 1.0), "U_leader"),
+        Axis(AVOIDANCE_DISTANCE, (0.0, 0.1, 0.2, 0.3, 0.5), "m", default=False),
     )
 }
-"""The axes, in the order they are run and shown."""
+"""The axes, in the order they are run and shown. The avoidance distance D (0: without
+``[avoidance]``, see :mod:`.sweep`) runs only when named: a step with the safety filter costs
+20 to 35 times one without it."""
 GRID = "grid"
 GRID_AXES = ("sensing.noise", "leader.speed_factor")
 """The grid's rows and columns: it crosses these two axes' values."""
@@ -83,6 +88,7 @@ DEFAULT_RATE = 50.0
 """Hz: the control rate of the per-tick axes when the scenario sets none."""
 DEFAULT_RUNS = 10
 PLAN, RESULT, SWEEPS = "plan.json", "envelope.json", "sweeps"
+SEPARATION_FIGURE = "avoidance_distance.png"
 FORMAT = 1
 CURVE_POINTS = 201
 """Speed factors at which the figure's Theorem 1 margin curve is evaluated."""
@@ -188,7 +194,8 @@ def plan_envelope(
     ``scenario``: a scenario file or built-in name (it must be valid as given). ``runs``:
     seeded runs per value. ``duration`` (s): each run's (default: the scenario's).
     ``values``: the values of some axes, replacing :data:`AXES`' defaults (each must be a
-    value the scenario accepts). ``only``: the axes (and :data:`GRID`) to run; default all.
+    value the scenario accepts). ``only``: the axes (and :data:`GRID`) to run; default every
+    axis whose ``default`` is true, the grid, and the axes given in ``values``.
     Default values the scenario refuses (a control rate above ``1 / dt``, say) are left out
     and listed in ``dropped``. ``backend``: what every run runs on; on ``crazyflow`` the
     axes a flight cannot vary (:func:`~.backend.not_flown`: actuation.time_constant) are
@@ -201,7 +208,7 @@ def plan_envelope(
     if duration is not None and not (math.isfinite(duration) and duration > 0.0):
         raise ParameterError("--duration", f"must be a number of seconds > 0 (got {duration})")
     given = {name: _checked_values(name, v, backend) for name, v in (values or {}).items()}
-    chosen = _chosen(only, backend)
+    chosen = _chosen(only, backend, list(given))
     name = str(Path(scenario).resolve()) if Path(scenario).is_file() else str(scenario)
     base, source = scenario_dict(name)
     sc = scenario_from_dict(base, source)
@@ -244,10 +251,11 @@ def _check_duration(base: dict[str, Any], source: str, duration: float) -> None:
         raise ParameterError(f"--duration {duration:g}", error.rule) from None
 
 
-def _chosen(only: Sequence[str] | None, backend: str) -> list[str]:
+def _chosen(only: Sequence[str] | None, backend: str, given: Sequence[str]) -> list[str]:
     names = [*AXES, GRID]
     if only is None:
-        return [n for n in names if backend == INTEGRATOR or not_flown(n) is None]
+        run = [n for n in names if n == GRID or AXES[n].default or n in given]
+        return [n for n in run if backend == INTEGRATOR or not_flown(n) is None]
     for name in only:
         if name not in names:
             raise ParameterError(f"--only {name}", unknown_key(name, names))
@@ -486,11 +494,14 @@ def _scenario(plan: EnvelopePlan) -> Scenario:
 
 
 def write_figures(plan: EnvelopePlan, envelope: dict[str, Any], out: Path) -> list[Path]:
-    """``held_fraction.png`` (every axis) and, with the grid, ``noise_speed.png``."""
-    from ..viz.envelope_figures import MARGIN_SIGMAS, plot_axes, plot_grid
+    """``held_fraction.png`` (every axis), with the grid ``noise_speed.png``, and with the
+    avoidance distance axis ``avoidance_distance.png``."""
+    from ..viz.envelope_figures import MARGIN_SIGMAS, plot_axes, plot_grid, plot_separation
     from .envelope_result import theorem1_margin
 
     figures = {"held_fraction.png": plot_axes(envelope)}
+    if AVOIDANCE_DISTANCE in envelope["axes"]:
+        figures[SEPARATION_FIGURE] = plot_separation(envelope, AVOIDANCE_DISTANCE)
     if "grid" in envelope:
         factors = envelope["grid"]["speed_factor"]
         fine = np.linspace(min(factors), max(factors), CURVE_POINTS)

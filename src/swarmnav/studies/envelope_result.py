@@ -9,6 +9,12 @@ The safe edge of an axis along which a larger value is less safe is ``safe_max``
 value ``v`` such that every run at every value ``<= v`` held (None when a run at the smallest
 value broke a guarantee). Along an axis where larger is safer (``control.rate``) it is
 ``safe_min``: the smallest ``v`` such that every run at every value ``>= v`` held.
+
+Per value, an axis also gives each guarantee apart (:data:`GUARANTEE_COLUMNS`: the runs in
+which it held, and the largest ratio of its bound over the runs) and what the separation
+monitors saw (:data:`SEPARATION`: the least distance between two agents, the least from an
+agent to an obstacle, the contacts closer than D), over the finished runs; None where no run
+at the value measures it (``collision_free`` and the contacts need ``[avoidance]``).
 """
 
 from __future__ import annotations
@@ -53,12 +59,77 @@ def failed_counts(frame: pd.DataFrame, path: str, values: Sequence[float]) -> li
     return [int((failed & (frame[path] == value)).sum()) for value in values]
 
 
+GUARANTEE_COLUMNS = {
+    "distance": ("distance_held", "distance_max_ratio"),
+    "speed": ("speed_held", "speed_max_ratio"),
+    "acceleration": ("acceleration_held", "acceleration_max_ratio"),
+    "connectivity": ("connected_always", None),
+    "collision_free": ("collision_free", None),
+}
+"""Each guarantee's columns in a sweep's table: whether it held, and its largest ratio."""
+SEPARATION = {
+    "min_pair_distance": ("min_pair_distance", "min"),
+    "min_obstacle_distance": ("min_obstacle_distance", "min"),
+    "contacts": ("contacts", "sum"),
+}
+"""The envelope's separation entries: the column each is taken from and how."""
+
+
+def guarantee_counts(frame: pd.DataFrame, path: str, values: Sequence[float]) -> dict[str, Any]:
+    """Per guarantee of :data:`GUARANTEE_COLUMNS` and per value of ``path``: ``held``, the
+    finished runs in which it held (None where none measures it), and ``max_ratio``, the
+    largest ratio over them (for the guarantees with one)."""
+    done = frame[frame["status"] == "done"]
+    out: dict[str, Any] = {}
+    for name, (held_column, ratio_column) in GUARANTEE_COLUMNS.items():
+        held = []
+        for value in values:
+            measured = _column(done, path, value, held_column)
+            held.append(int(measured.astype(bool).sum()) if len(measured) else None)
+        out[name] = {"held": held}
+        if ratio_column is not None:
+            out[name]["max_ratio"] = _per_value(done, path, values, ratio_column, "max")
+    return out
+
+
+def separation(frame: pd.DataFrame, path: str, values: Sequence[float]) -> dict[str, Any]:
+    """Per value of ``path``, over the finished runs: the entries of :data:`SEPARATION`."""
+    done = frame[frame["status"] == "done"]
+    return {key: _per_value(done, path, values, *how) for key, how in SEPARATION.items()}
+
+
+def _per_value(
+    frame: pd.DataFrame, path: str, values: Sequence[float], column: str, how: str
+) -> list[Any]:
+    """``how`` (``min``, ``max``, ``sum``) of ``column`` at each value; None where no run has
+    a value of it."""
+    out = []
+    for value in values:
+        numbers = _column(frame, path, value, column).astype(float)
+        numbers = numbers[np.isfinite(numbers)]
+        out.append(None if numbers.empty else _plain_number(getattr(numbers, how)(), how))
+    return out
+
+
+def _column(frame: pd.DataFrame, path: str, value: float, column: str) -> pd.Series:
+    """The values of ``column`` in the rows at ``path = value``, missing ones left out (none
+    in a table without the column)."""
+    if column not in frame:
+        return pd.Series([], dtype=float)
+    return frame.loc[frame[path] == value, column].dropna()
+
+
+def _plain_number(value: Any, how: str) -> float | int:
+    return int(value) if how == "sum" else float(value)
+
+
 def axis_result(
     frame: pd.DataFrame, path: str, values: Sequence[float], larger_is_safer: bool
 ) -> dict[str, Any]:
     """The envelope of one axis from its sweep's table: ``runs``, ``held``, ``failed``,
-    ``held_fraction``, ``interval`` (95 % Wilson, ``[low, high]`` per value) and ``safe_max``
-    (or ``safe_min`` when ``larger_is_safer``)."""
+    ``held_fraction``, ``interval`` (95 % Wilson, ``[low, high]`` per value), ``safe_max``
+    (or ``safe_min`` when ``larger_is_safer``), ``guarantees`` (:func:`guarantee_counts`) and
+    the entries of :func:`separation`."""
     runs, kept = held_counts(frame, path, values)
     all_held = [k == n and n > 0 for k, n in zip(kept, runs, strict=True)]
     edge = safe_edge(values, all_held, larger_is_safer)
@@ -70,6 +141,8 @@ def axis_result(
         "held_fraction": [k / n if n else None for k, n in zip(kept, runs, strict=True)],
         "interval": [_interval(k, n) for k, n in zip(kept, runs, strict=True)],
         ("safe_min" if larger_is_safer else "safe_max"): edge,
+        "guarantees": guarantee_counts(frame, path, values),
+        **separation(frame, path, values),
     }
 
 

@@ -6,7 +6,13 @@ Columns (units): ``n_followers``; ``leader_speed_bound`` and ``leader_speed`` (m
 for ``distance``, ``speed`` and ``acceleration``: ``*_held``, ``*_max_ratio`` (max ``r/rho``,
 ``|u|/U_leader``, ``|du/dt|/A``) and ``*_first_violation`` (s, NaN if never);
 ``distance_min`` (m, closest any follower came to its target); ``min_agent_distance`` (m,
-closest pair of agents, leader included, over the recorded frames); ``extent_mean``,
+closest pair of agents, leader included, over the recorded frames); with ``[avoidance]``
+(:func:`separation_row`): ``collision_free`` (the guarantee; NA without ``[avoidance]``),
+``min_pair_distance`` (m, closest pair of agents: the report's
+``avoidance.min_pair_distance``, seen at every step, or ``min_agent_distance`` without
+``[avoidance]``), ``min_obstacle_distance`` (m, closest any agent came to any obstacle, NaN
+without ``[[obstacles]]``) and ``contacts`` (times an agent came closer than D to another
+agent or an obstacle; NA without ``[avoidance]``); ``extent_mean``,
 ``extent_max`` and ``extent_final`` (m, the swarm extent: the largest follower distance from
 the followers' centroid, averaged over the frames, its maximum, and at the last frame);
 ``sim_time_s`` (s, time in :func:`swarmnav.simulate`). Scalar entries of a report ``metrics``
@@ -52,6 +58,10 @@ FIGURE_DTYPES: dict[str, str] = {
     **{f"{name}_first_violation": "float64" for name in RATIOS},
     "distance_min": "float64",
     "min_agent_distance": "float64",
+    "collision_free": "boolean",
+    "min_pair_distance": "float64",
+    "min_obstacle_distance": "float64",
+    "contacts": "Int64",
     "extent_mean": "float64",
     "extent_max": "float64",
     "extent_final": "float64",
@@ -93,6 +103,7 @@ def result_row(result: SimulationResult) -> dict[str, Any]:
         first = entry["first_violation"]
         row[f"{name}_first_violation"] = math.nan if first is None else first["time"]
     row["min_agent_distance"] = closest_pair(result)
+    row.update(separation_row(report, row["min_agent_distance"]))
     row["extent_mean"], row["extent_max"], row["extent_final"] = swarm_extent(result.positions)
     row["sim_time_s"] = result.wall_time
     row.update(_metrics(report))
@@ -111,6 +122,28 @@ def _metrics(report: dict[str, Any]) -> dict[str, Any]:
         f"metrics.{name}": _float(value)
         for name, value in metrics.items()
         if (isinstance(value, (int, float)) and not isinstance(value, bool)) or value is None
+    }
+
+
+def separation_row(report: dict[str, Any], closest: float) -> dict[str, Any]:
+    """The columns of what the separation monitors saw (see the module docstring), from the
+    report and the closest pair over the frames (m, ``closest``)."""
+    avoidance = report.get("avoidance")
+    if avoidance is None:
+        return {
+            "collision_free": None,
+            "min_pair_distance": closest,
+            "min_obstacle_distance": math.nan,
+            "contacts": None,
+        }
+    obstacles = [
+        o["distance"] for o in avoidance["min_obstacle_distance"] if o["distance"] is not None
+    ]
+    return {
+        "collision_free": report["guarantees"]["collision_free"]["held"],
+        "min_pair_distance": _float(avoidance["min_pair_distance"]),
+        "min_obstacle_distance": min(obstacles, default=math.nan),
+        "contacts": avoidance["agent_contacts"] + avoidance["obstacle_contacts"],
     }
 
 

@@ -10,7 +10,9 @@ every override of [set], the axes and [random], the generated placement and lead
 finally the leader speed from ``leader.speed_factor`` (which replaces a ``leader.margin``);
 then it is validated like a scenario file. Unless the sweep sets ``simulation.seed``, the
 run's seed replaces it; with a generated swarm the leader goes at the swarm's bound unless
-the sweep sets ``leader.speed`` or ``leader.speed_factor``.
+the sweep sets ``leader.speed`` or ``leader.speed_factor``. ``avoidance.distance = 0`` removes
+the run's ``[avoidance]`` table: the run is the scenario without the safety filter (a scenario
+with ``[[obstacles]]`` then refuses it, as obstacles need a distance).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from ..util.errors import ParameterError, PlacementError, ScenarioError
 from ..util.strict import validation_error
 from .backend import INTEGRATOR, check_backend, check_scenario, not_flown
 from .sweep_file import (
+    AVOIDANCE_DISTANCE,
     GENERATORS,
     SPEED_FACTOR,
     LeaderPathTable,
@@ -134,6 +137,8 @@ class Sweep:
             _set_leader_path(data, path_table, seeds.leader_path)
         if SPEED_FACTOR in values:
             self._set_speed(data, values[SPEED_FACTOR])
+        if _is_zero(values.get(AVOIDANCE_DISTANCE)):
+            data.pop("avoidance", None)
         return data
 
     def scenario(
@@ -305,6 +310,10 @@ def follower_columns(data: dict[str, Any], source: str) -> dict[str, np.ndarray]
         row, name, rule = problem
         raise ScenarioError(source, f"follower {row + 1}: {name}", rule)
     return columns
+
+
+def _is_zero(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and value == 0
 
 
 def _finite_number(value: Any) -> bool:

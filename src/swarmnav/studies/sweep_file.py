@@ -55,6 +55,8 @@ from ..util.strict import Strict, inner_model, unknown_key, validated, validatio
 from ..util.toml import parse_toml, read_text
 
 SPEED_FACTOR = "leader.speed_factor"
+AVOIDANCE_DISTANCE = "avoidance.distance"
+"""A run whose value of this path is 0 runs without ``[avoidance]`` (and its horizon)."""
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers", "choice")
 MAX_AXIS_VALUES = 100_000
 """Most values one axis may have."""

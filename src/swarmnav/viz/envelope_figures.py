@@ -3,6 +3,8 @@
 :func:`plot_axes`: per axis, the share of runs that held at each value with its 95 % interval,
 and the safe edge. :func:`plot_grid`: the held share over sensing noise x leader speed factor,
 with the curve where Theorem 1's margin is :data:`MARGIN_SIGMAS` noise standard deviations.
+:func:`plot_separation`: along the avoidance distance D, the least distances between agents
+and to obstacles against D, and each guarantee's largest ratio against its bound.
 Figures are plain :class:`~matplotlib.figure.Figure` objects (no GUI backend, no pyplot state).
 """
 
@@ -90,6 +92,55 @@ def _axis_panel(ax: Axes, path: str, data: dict[str, Any]) -> None:
     if extra:
         ax.set_title(extra, fontsize="small")
     ax.legend(fontsize="small", frameon=False, loc="best")
+
+
+def plot_separation(envelope: dict[str, Any], path: str) -> Figure:
+    """Two panels along axis ``path`` of ``envelope`` (the avoidance distance D, m): the least
+    distance between two agents and from an agent to an obstacle over each value's runs
+    (m), with the line ``distance = D`` (none of the filter's runs should fall below it), and
+    the largest ``r/rho``, ``|u|/U_leader`` and ``|du/dt|/A`` over them, with the bound 1."""
+    data = envelope["axes"][path]
+    values = np.array(data["values"], dtype=float)
+    fig = Figure(figsize=(9.0, 3.6), layout="constrained")
+    near, ratios = fig.subplots(1, 2)
+    for key, label, marker in (
+        ("min_pair_distance", "two agents", "o"),
+        ("min_obstacle_distance", "agent and obstacle", "s"),
+    ):
+        shown = _numbers(data[key])
+        if np.isfinite(shown).any():
+            near.plot(values, shown, marker=marker, label=label)
+    near.plot(values, values, color="black", ls="--", lw=1.0, label="D")
+    near.set_ylim(bottom=0.0)
+    near.set_ylabel("least distance [m]")
+    near.set_title("closest approach over the runs", fontsize="medium")
+    drawn = []
+    for name, label in (
+        ("distance", "r/rho"),
+        ("speed", "|u|/U_leader"),
+        ("acceleration", "|du/dt|/A"),
+    ):
+        shown = _numbers(data["guarantees"][name]["max_ratio"])
+        ratios.plot(values, shown, marker="o", label=label)
+        drawn += list(shown[np.isfinite(shown)])
+    ratios.axhline(1.0, color="black", ls="--", lw=1.0, label="bound")
+    scale, options = axis_scale([*drawn, 1.0])  # a log scale when a ratio runs far off
+    ratios.set_yscale(scale, **options)
+    ratios.set_ylabel("largest ratio over the runs")
+    ratios.set_title("each guarantee's margin", fontsize="medium")
+    for ax in (near, ratios):
+        _set_scale(ax, "x", values)
+        ax.set_xlabel(f"{path} [{data['unit']}]")
+        ax.legend(fontsize="small", frameon=False, loc="best")
+    fig.suptitle(
+        f"{envelope['scenario']}: along the avoidance distance D "
+        f"({envelope['runs_per_value']} runs per value; D = 0: without [avoidance])"
+    )
+    return fig
+
+
+def _numbers(values: Sequence[Any]) -> np.ndarray:
+    return np.array([np.nan if v is None else v for v in values], dtype=float)
 
 
 def plot_grid(
