@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import changed, small_scenario
 
 from swarmnav.engine.driver import simulate
 from swarmnav.scenario.scenario import scenario_dict, scenario_from_dict
@@ -144,3 +145,24 @@ def test_monitoring_the_agents_near_movers_sees_what_monitoring_every_agent_sees
         assert fast.report["avoidance"] == other.report["avoidance"]
         assert fast.violations == other.violations
     assert fast.report["avoidance"]["min_pair_distance"] == _min_pair(fast.positions)
+
+
+def test_a_resting_follower_the_leader_runs_into_is_in_contact_too(monkeypatch):
+    """The leader (not filtered) drives within D of a follower at rest, which does not move:
+    both are in contact, once each (two contacts), whether the monitors look at the agents
+    near a mover or at every agent."""
+    from swarmnav.engine import robot_loop
+
+    data = changed(small_scenario(), ("followers", 2, "position"), [2.2, 0.0, 0.0])
+    data = changed(data, ("avoidance",), {"distance": 2.0, "horizon": 0.5})
+    data = changed(data, ("allow_unsafe",), True)
+    scenario = scenario_from_dict(data, "resting", check_placement=False)
+    fast = simulate(scenario, parallel=False)
+    monkeypatch.setattr(robot_loop, "advance_serial", robot_loop.advance_exhaustive)
+    exhaustive = simulate(scenario, parallel=False)
+    run = fast.report["avoidance"]
+    assert fast.targets[3] == -1  # follower 3 stays at rest
+    assert run["agent_contacts"] == 2
+    assert run == exhaustive.report["avoidance"]
+    gap = np.linalg.norm(fast.positions[:, 0] - fast.positions[:, 3], axis=1)
+    assert run["min_pair_distance"] == pytest.approx(gap.min(), abs=0.01)
