@@ -74,6 +74,7 @@ def run(
     sc = load_scenario(scenario)
     warn_unstable_dt(sc)
     warn_leader_obstacles(sc)
+    warn_start_contacts(sc)
     check_out(out, force)
     with staged_run(out, force) as staging:
         sink = frame_sink(sc, staging, stream)
@@ -153,6 +154,7 @@ def check(
         _print_check(sc, summary)
     warn_unstable_dt(sc)
     warn_leader_obstacles(sc)
+    warn_start_contacts(sc)
     if problems:
         where = sc.placement_source or sc.source
         fail(f"{where}: followers: Assumption 1 violated: " + summarize(problems))
@@ -177,6 +179,38 @@ def warn_leader_obstacles(sc: Scenario) -> None:
                 "filtered)",
                 file=sys.stderr,
             )
+
+
+def _agent_name(index: int) -> str:
+    return "the leader" if index == 0 else f"follower {index}"
+
+
+def warn_start_contacts(sc: Scenario) -> None:
+    """One line on stderr when agents start closer than ``avoidance.distance`` to each
+    other, and one per obstacle some agent starts within it of: they are in contact from
+    t = 0, and the run's ``collision_free`` breaks there."""
+    from ..method.avoidance import start_contacts
+
+    found = start_contacts(sc)
+    if not found:
+        return
+    distance = sc.avoidance.distance
+    where = sc.placement_source or sc.source
+    if found["pairs"]:
+        i, j, gap = found["closest"]
+        print(
+            f"swarmnav: warning: {where}: {found['pairs']} pair(s) of agents start closer than "
+            f"avoidance.distance = {distance:g} m (closest: {_agent_name(i)} and "
+            f"{_agent_name(j)}, {gap:.3g} m apart): in contact from t = 0",
+            file=sys.stderr,
+        )
+    for number, count, nearest, signed in found["obstacles"]:
+        print(
+            f"swarmnav: warning: {sc.source}: obstacles[{number}]: {count} agent(s) start "
+            f"within avoidance.distance = {distance:g} m of it (nearest: {_agent_name(nearest)}, "
+            f"{signed:.3g} m): in contact from t = 0",
+            file=sys.stderr,
+        )
 
 
 def warn_unstable_dt(sc: Scenario) -> None:

@@ -154,6 +154,36 @@ def leader_clearance(scenario: Any, samples_per_metre: float = 20.0) -> list[dic
     return clearance
 
 
+def start_contacts(scenario: Any) -> dict[str, Any]:
+    """What is already closer than D at the start: ``pairs``, the number of pairs of agents
+    whose start positions are closer than D, with the ``closest`` of them ``(i, j, distance
+    m)`` (agent 0 is the leader), and per obstacle within D of some agent at the start,
+    ``obstacles`` entries ``(obstacle number, agents within D, nearest agent, its signed
+    distance m)``. Empty without ``[avoidance]``."""
+    from scipy.spatial import cKDTree
+
+    from .avoidance_compiled import obstacle_distance
+
+    spec = scenario.avoidance
+    if spec is None:
+        return {}
+    positions = np.asarray(scenario.positions, dtype=float)
+    pairs = cKDTree(positions).query_pairs(spec.distance, output_type="ndarray")
+    closest = None
+    if len(pairs):
+        gaps = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
+        at = int(np.argmin(gaps))
+        closest = (int(pairs[at, 0]), int(pairs[at, 1]), float(gaps[at]))
+    obstacles = []
+    for k, row in enumerate(spec.rows()):
+        signed = np.array([obstacle_distance(row, *p)[0] for p in positions])
+        inside = np.flatnonzero(signed < spec.distance)
+        if len(inside):
+            at = int(np.argmin(signed))
+            obstacles.append((k + 1, len(inside), at, float(signed[at])))
+    return {"pairs": len(pairs), "closest": closest, "obstacles": obstacles}
+
+
 def _path_times(scenario: Any, samples_per_metre: float) -> np.ndarray:
     """Times (s) that sample the leader's path: its corners and about ``samples_per_metre``
     points per metre travelled, at most 200,000."""
