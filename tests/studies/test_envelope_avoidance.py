@@ -71,11 +71,10 @@ def test_a_distance_beyond_a_sensing_radius_is_dropped_or_refused(tmp_path):
     assert plan.values["avoidance.distance"] == [0.1, 0.2, 0.3, 0.5]
 
 
-def test_a_flight_has_no_avoidance_axis():
-    with pytest.raises(ParameterError, match="no safety filter"):
-        plan_envelope("paper", runs=1, only=["avoidance.distance"], backend="crazyflow")
-    with pytest.raises(ParameterError, match="no safety filter"):
-        plan_envelope("paper", values={"avoidance.distance": [0.1]}, backend="crazyflow")
+def test_a_flight_may_sweep_the_avoidance_distance():
+    """``fly`` filters and monitors separation, so a flown envelope takes the axis."""
+    plan = plan_envelope("paper", runs=1, only=["avoidance.distance"], backend="crazyflow")
+    assert plan.names == ["avoidance.distance"] and plan.backend == "crazyflow"
 
 
 def rows(records: list[tuple]) -> pd.DataFrame:

@@ -173,61 +173,39 @@ def filter_follower(
     return safe_command(ux, uy, uz, rows, count, params[SPEED])
 
 
-def _nearest(pos, exists, cells, radius, watch, follower_mon):
-    """Per agent of ``watch``, the distance (m) to the nearest other existing agent if it
-    lies within ``radius`` (every such agent is in the 27 cells of ``cells`` around it),
-    else inf, into column :data:`NEAREST`."""
+@njit(cache=True, inline="always")
+def _scan(pos, exists, cells, i, radius, touch):
+    """Agent ``i``'s distance (m) to the nearest other existing agent within ``radius`` of it
+    (inf if none) and how many lie closer than ``touch`` (m, at most ``radius``)."""
     starts, items, mask, inv_cell, _ = cells
-    radius2 = radius * radius
-    for w in prange(len(watch)):
-        i = watch[w]
-        nearest = math.inf
-        buckets = np.empty(27, dtype=np.int64)
-        cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
-        for q in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, buckets)):
-            for k in range(starts[buckets[q]], starts[buckets[q] + 1]):
-                j = items[k]
-                if j != i and exists[j]:
-                    d2 = (
-                        (pos[j, 0] - pos[i, 0]) ** 2
-                        + (pos[j, 1] - pos[i, 1]) ** 2
-                        + (pos[j, 2] - pos[i, 2]) ** 2
-                    )
-                    if d2 <= radius2:
-                        nearest = min(nearest, math.sqrt(d2))
-        follower_mon[i, NEAREST] = nearest
+    buckets = np.empty(27, dtype=np.int64)
+    radius2, touch2 = radius * radius, touch * touch
+    nearest, touching = math.inf, 0
+    cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
+    for q in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, buckets)):
+        for k in range(starts[buckets[q]], starts[buckets[q] + 1]):
+            j = items[k]
+            if j != i and exists[j]:
+                d2 = (
+                    (pos[j, 0] - pos[i, 0]) ** 2
+                    + (pos[j, 1] - pos[i, 1]) ** 2
+                    + (pos[j, 2] - pos[i, 2]) ** 2
+                )
+                if d2 <= radius2:
+                    nearest = min(nearest, math.sqrt(d2))
+                touching += d2 < touch2
+    return nearest, touching
 
 
-@njit(cache=True)
-def watched(pos, exists, cells, moved, radius, scratch):
-    """The agents whose nearest neighbour within the monitors' radius may have changed over
-    the last step, in index order: those that ``moved`` (the leader and the movers of the last
-    step) and every existing agent within ``radius`` (m: the monitors' radius plus the
-    largest distance an agent moved over the step) of one of them now. Every other agent kept
-    its place, and so did every agent within the monitors' radius of it. ``scratch`` is
-    ``(mark, found, near)``: a flag per agent, all False (left so), and two index arrays of
-    one entry per agent."""
-    mark, found, near = scratch
-    count = 0
-    for m in range(len(moved)):
-        i = moved[m]
-        if exists[i] and not mark[i]:
-            mark[i] = True
-            found[count] = i
-            count += 1
-    for m in range(len(moved)):
-        i = moved[m]
+def _nearest(pos, exists, cells, radius, touch, follower_mon, touch_count):
+    """Per existing agent, the distance (m) to the nearest other one within ``radius`` (inf
+    if none) into column :data:`NEAREST`, and how many lie closer than ``touch`` (m) into
+    ``touch_count``."""
+    for i in prange(pos.shape[0]):
+        nearest, touching = math.inf, 0
         if exists[i]:
-            for k in range(_within(pos, exists, cells, i, radius, near)):
-                j = near[k]
-                if not mark[j]:
-                    mark[j] = True
-                    found[count] = j
-                    count += 1
-    watch = np.sort(found[:count])
-    for k in range(count):
-        mark[watch[k]] = False
-    return watch
+            nearest, touching = _scan(pos, exists, cells, i, radius, touch)
+        follower_mon[i, NEAREST], touch_count[i] = nearest, touching
 
 
 @njit(cache=True)
@@ -250,48 +228,149 @@ def _nearest_other(pos, exists, cells, i, nearest):
     return found
 
 
-def _separation(
-    table, pos, exists, target, t, cells, params, obstacles, follower_mon, flags, run_mon,
-    obstacle_mon, watch, movers,
-):  # fmt: skip
-    """The monitors of step ``t`` (s) on the true positions ``pos``, for the agents of
-    ``watch`` (index order; every other agent kept its place and its nearest neighbour since
-    the last step, so what it would add is already counted): nearest agents within the
-    monitors' radius (:func:`_nearest`, threaded in the threaded loop), then, in agent
-    order, the least distances, contacts closer than D (relative tolerance
-    :data:`swarmnav.method.guarantees.VIOLATION_TOLERANCE`), the first; and, for the
-    followers of ``movers`` (those with a target, or halted), how far each whose filter is
-    active is out of its band ``[rho''', rho]``."""
-    nearest_all(pos, exists, cells, params[RADIUS], watch, follower_mon)
+@njit(cache=True)
+def _first_contact(pos, exists, t, cells, params, obstacles, flags, run_mon):
+    """The first contact of the run, at step ``t`` (s), into ``run_mon``: the lowest-numbered
+    agent in contact, with the nearest agent (lowest-numbered of equals) if it touches one,
+    else the first obstacle it is inside D of."""
     touch = params[DISTANCE] * (1.0 - VIOLATION_TOLERANCE)
-    for w in range(len(watch)):
-        i = watch[w]
+    for i in range(pos.shape[0]):
         if not exists[i]:
             continue
-        nearest = follower_mon[i, NEAREST]
-        if nearest < run_mon[MIN_PAIR]:
-            run_mon[MIN_PAIR], run_mon[MIN_PAIR_TIME] = nearest, t
-        touching = nearest < touch
-        if touching and not flags[i, TOUCHING_AGENT]:
-            run_mon[AGENT_CONTACTS] += 1
-        if touching and run_mon[FIRST_TIME] == math.inf:
-            other = _nearest_other(pos, exists, cells, i, nearest)
+        if flags[i, TOUCHING_AGENT]:
+            nearest, _ = _scan(pos, exists, cells, i, params[RADIUS], touch)
             run_mon[FIRST_TIME], run_mon[FIRST_AGENT] = t, i
-            run_mon[FIRST_OTHER], run_mon[FIRST_VALUE] = other, nearest
-        flags[i, TOUCHING_AGENT] = touching
-        inside = False
-        for k in range(obstacles.shape[0]):
-            signed, _, _, _ = obstacle_distance(obstacles[k], pos[i, 0], pos[i, 1], pos[i, 2])
-            if signed < obstacle_mon[k, 0]:
-                obstacle_mon[k, 0], obstacle_mon[k, 1] = signed, t
-            if signed < touch and not inside:
-                inside = True
-                if run_mon[FIRST_TIME] == math.inf:
+            run_mon[FIRST_OTHER] = _nearest_other(pos, exists, cells, i, nearest)
+            run_mon[FIRST_VALUE] = nearest
+            return
+        if flags[i, TOUCHING_OBSTACLE]:
+            for k in range(obstacles.shape[0]):
+                signed, _, _, _ = obstacle_distance(obstacles[k], pos[i, 0], pos[i, 1], pos[i, 2])
+                if signed < touch:
                     run_mon[FIRST_TIME], run_mon[FIRST_AGENT] = t, i
                     run_mon[FIRST_OTHER], run_mon[FIRST_VALUE] = -(k + 1), signed
-        if inside and not flags[i, TOUCHING_OBSTACLE]:
-            run_mon[OBSTACLE_CONTACTS] += 1
-        flags[i, TOUCHING_OBSTACLE] = inside
+                    return
+
+
+@njit(cache=True, inline="always")
+def _obstacles_of(pos, i, t, touch, obstacles, obstacle_mon):
+    """Agent ``i``'s least distances to the obstacles into ``obstacle_mon``; whether it is
+    inside D of one."""
+    inside = False
+    for k in range(obstacles.shape[0]):
+        signed, _, _, _ = obstacle_distance(obstacles[k], pos[i, 0], pos[i, 1], pos[i, 2])
+        if signed < obstacle_mon[k, 0]:
+            obstacle_mon[k, 0], obstacle_mon[k, 1] = signed, t
+        inside = inside or signed < touch
+    return inside
+
+
+@njit(cache=True, inline="always")
+def _contact_flags(i, agent, obstacle, flags, run_mon):
+    """Agent ``i`` now in contact with an agent, with an obstacle: counts the contacts that
+    begin; returns whether one did."""
+    began = agent and not flags[i, TOUCHING_AGENT]
+    run_mon[AGENT_CONTACTS] += began
+    began_obstacle = obstacle and not flags[i, TOUCHING_OBSTACLE]
+    run_mon[OBSTACLE_CONTACTS] += began_obstacle
+    flags[i, TOUCHING_AGENT], flags[i, TOUCHING_OBSTACLE] = agent, obstacle
+    return began or began_obstacle
+
+
+def _separation(
+    table, pos, exists, target, t, cells, params, obstacles, follower_mon, flags, run_mon,
+    obstacle_mon, touch_count, movers,
+):  # fmt: skip
+    """The monitors of step ``t`` (s) on the true positions ``pos``, looking at every agent:
+    nearest agents within the monitors' radius and the contacts closer than D (relative
+    tolerance :data:`swarmnav.method.guarantees.VIOLATION_TOLERANCE`) of each
+    (:func:`_nearest`, threaded in the threaded loop, into ``touch_count``), the least
+    distances, contacts that begin, the first; and, for the followers of ``movers`` (those
+    with a target, or halted), how far each whose filter is active is out of its band
+    ``[rho''', rho]``."""
+    touch = params[DISTANCE] * (1.0 - VIOLATION_TOLERANCE)
+    nearest_all(pos, exists, cells, params[RADIUS], touch, follower_mon, touch_count)
+    began = False
+    for i in range(pos.shape[0]):
+        if exists[i]:
+            nearest = follower_mon[i, NEAREST]
+            if nearest < run_mon[MIN_PAIR]:
+                run_mon[MIN_PAIR], run_mon[MIN_PAIR_TIME] = nearest, t
+            inside = _obstacles_of(pos, i, t, touch, obstacles, obstacle_mon)
+            began |= _contact_flags(i, touch_count[i] > 0, inside, flags, run_mon)
+    if began and run_mon[FIRST_TIME] == math.inf:
+        _first_contact(pos, exists, t, cells, params, obstacles, flags, run_mon)
+    _bands(table, pos, exists, target, t, movers, follower_mon, flags)
+
+
+@njit(cache=True)
+def separation_moved(
+    table, pos, last_pos, exists, target, t, cells, params, obstacles, follower_mon, flags,
+    run_mon, obstacle_mon, touch_count, moved, movers, radius, scratch,
+):  # fmt: skip
+    """The monitors of step ``t`` (s) of :func:`_separation`, looking only at what changed:
+    the agents that ``moved`` since the last step (from ``last_pos`` to ``pos``; every other
+    agent kept its place), their nearest agents within the monitors' radius and their
+    distances to the obstacles, and each pair of one of them and an agent within ``radius``
+    (m: at least D plus twice the step's largest move) that comes into or out of contact,
+    which updates ``touch_count`` of both. A pair of agents that did not move adds nothing
+    new. ``scratch`` is ``(is_moved, changed, near)``: a flag per agent, all False (left so),
+    and two index arrays of one entry per agent."""
+    is_moved, changed, near = scratch
+    touch = params[DISTANCE] * (1.0 - VIOLATION_TOLERANCE)
+    touch2 = touch * touch
+    for m in range(len(moved)):
+        is_moved[moved[m]] = exists[moved[m]]
+    count = 0
+    for m in range(len(moved)):
+        i = moved[m]
+        if not exists[i]:
+            continue
+        nearest, _ = _scan(pos, exists, cells, i, params[RADIUS], touch)
+        if nearest < run_mon[MIN_PAIR]:
+            run_mon[MIN_PAIR], run_mon[MIN_PAIR_TIME] = nearest, t
+        follower_mon[i, NEAREST] = nearest
+        for k in range(_within(pos, exists, cells, i, radius, near)):
+            j = near[k]
+            if is_moved[j] and j < i:
+                continue  # the pair is counted from j
+            now = (
+                (pos[j, 0] - pos[i, 0]) ** 2
+                + (pos[j, 1] - pos[i, 1]) ** 2
+                + (pos[j, 2] - pos[i, 2]) ** 2
+            )
+            before = (
+                (last_pos[j, 0] - last_pos[i, 0]) ** 2
+                + (last_pos[j, 1] - last_pos[i, 1]) ** 2
+                + (last_pos[j, 2] - last_pos[i, 2]) ** 2
+            )
+            step = (now < touch2) - (before < touch2)
+            if step != 0:
+                touch_count[i] += step
+                touch_count[j] += step
+                changed[count] = j
+                count += 1
+    began = False
+    for m in range(len(moved)):
+        i = moved[m]
+        if exists[i]:
+            inside = _obstacles_of(pos, i, t, touch, obstacles, obstacle_mon)
+            began |= _contact_flags(i, touch_count[i] > 0, inside, flags, run_mon)
+    for k in range(count):
+        j = changed[k]
+        if not is_moved[j]:
+            began |= _contact_flags(j, touch_count[j] > 0, flags[j, TOUCHING_OBSTACLE], flags,
+                                    run_mon)  # fmt: skip
+    for m in range(len(moved)):
+        is_moved[moved[m]] = False
+    if began and run_mon[FIRST_TIME] == math.inf:
+        _first_contact(pos, exists, t, cells, params, obstacles, flags, run_mon)
+    _bands(table, pos, exists, target, t, movers, follower_mon, flags)
+
+
+@njit(cache=True, inline="always")
+def _bands(table, pos, exists, target, t, movers, follower_mon, flags):
+    """:func:`_band` for the existing followers of ``movers``."""
     for m in range(len(movers)):
         if movers[m] > 0 and exists[movers[m]]:
             _band(table, pos, exists, target, t, movers[m], follower_mon, flags)
@@ -321,9 +400,9 @@ def _band(table, pos, exists, target, t, i, follower_mon, flags):
 
 
 @njit(cache=True)
-def largest_step(pos, new_pos, movers):
-    """The largest distance (m) an agent of ``movers`` goes from ``pos`` to ``new_pos``
-    (the others stay)."""
+def largest_step(pos, new_pos, movers, last_pos):
+    """The largest distance (m) an agent of ``movers`` goes from ``pos`` to ``new_pos`` (the
+    others stay); their ``pos`` into ``last_pos``."""
     largest = 0.0
     for m in range(len(movers)):
         i = movers[m]
@@ -333,6 +412,7 @@ def largest_step(pos, new_pos, movers):
             + (new_pos[i, 2] - pos[i, 2]) ** 2
         )
         largest = max(largest, step)
+        last_pos[i, 0], last_pos[i, 1], last_pos[i, 2] = pos[i, 0], pos[i, 1], pos[i, 2]
     return largest
 
 
@@ -356,4 +436,5 @@ separation_serial = compiled_variant(_separation, parallel=False, nearest_all=ne
 separation_parallel = compiled_variant(
     _separation, parallel=False, suffix="threaded", nearest_all=nearest_parallel
 )
-"""The monitors with the serial or the threaded search for nearest agents."""
+"""The monitors looking at every agent, with the serial or the threaded search for nearest
+agents."""

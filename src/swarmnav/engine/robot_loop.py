@@ -63,7 +63,7 @@ from .avoidance import (
     existing_agents,
     largest_step,
     moving_followers,
-    watched,
+    separation_moved,
 )
 from .avoidance import DISTANCE as DISTANCE_AT
 from .loop import GAP_SAFETY, compiled_variant, record_parallel, record_serial
@@ -742,9 +742,10 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
 
     ``avoid`` is ``(on, params, obstacles, rows, follower_mon, flags, run_mon, obstacle_mon,
     moving)`` (:mod:`.avoidance`): when on, the filter runs at every tick and the separation
-    monitors at every step (on the agents near a mover, :func:`.avoidance.watched`; on all at
-    the first step and after a vanishing), on a grid of the agents rebuilt when they have
-    moved more than its slack (:data:`GRID_SLACK`).
+    monitors at every step (on what the last step's movers changed,
+    :func:`.avoidance.separation_moved`; on every agent at the first step and after a
+    vanishing), on a grid of the agents rebuilt when they have moved more than its slack
+    (:data:`GRID_SLACK`).
 
     ``robot`` holds the state and the imperfections (see
     :func:`swarmnav.engine.robots.robot_arrays`); ``settings`` is ``(bound, dt, seed,
@@ -801,11 +802,14 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     members = existing_agents(exists)
     g_starts, g_items, g_mask = grid.build(pos, members[:0], 1.0)
     cells = (g_starts, g_items, g_mask, 1.0, 0.0)
+    n_avoid = n_agents if avoid_on else 0
     watch_scratch = (
-        np.zeros(n_agents if avoid_on else 0, dtype=np.bool_),
-        np.empty(n_agents if avoid_on else 0, dtype=np.int64),
-        np.empty(n_agents if avoid_on else 0, dtype=np.int64),
+        np.zeros(n_avoid, dtype=np.bool_),
+        np.empty(n_avoid, dtype=np.int64),
+        np.empty(n_avoid, dtype=np.int64),
     )
+    touch_count = np.zeros(n_avoid, dtype=np.int64)
+    last_pos = pos[:n_avoid].copy()
     built_cell, travel, step_move, watch_all, moving_stale = 0.0, 0.0, 0.0, True, True
     for s in range(step_begin, step_end):
         t = s * dt
@@ -828,7 +832,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
                 sensing_cell(sensed_reach, fastest[0], max_delay + tick_steps + 1, dt, noise_max),
                 avoid_params[DISTANCE_AT],
             )
-            need = max(avoid_cell, avoid_params[RADIUS] + step_move)
+            need = max(avoid_cell, avoid_params[RADIUS] + 2.0 * step_move)
             if not AVOID_SHORTCUTS or need + travel > built_cell:
                 built_cell, travel = need * (GRID_SLACK if AVOID_SHORTCUTS else 1.0), 0.0
                 g_starts, g_items, g_mask = grid.build(pos, members, 1.0 / built_cell)
@@ -862,15 +866,17 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         new_pos[0, 0] = pos[0, 0] + dt * lx
         new_pos[0, 1] = pos[0, 1] + dt * ly
         new_pos[0, 2] = pos[0, 2] + dt * lz
-        if avoid_on:
-            if watch_all or not AVOID_SHORTCUTS:
-                watch, watch_all = members, False
-            else:
-                radius = avoid_params[RADIUS] + step_move
-                watch = watched(pos, exists, cells, moved, radius, watch_scratch)
+        if avoid_on and (watch_all or not AVOID_SHORTCUTS):
             separation(
                 table, pos, exists, target, t, cells, avoid_params, obstacles, follower_mon,
-                flags, run_mon, obstacle_mon, watch, movers,
+                flags, run_mon, obstacle_mon, touch_count, movers,
+            )  # fmt: skip
+            watch_all = False
+        elif avoid_on:
+            separation_moved(
+                table, pos, last_pos, exists, target, t, cells, avoid_params, obstacles,
+                follower_mon, flags, run_mon, obstacle_mon, touch_count, moved, movers,
+                avoid_params[DISTANCE_AT] + 2.0 * step_move, watch_scratch,
             )  # fmt: skip
         loose = move(
             table, model, lag, pos, new_pos, vel, acc, cmd, exists, halted,
@@ -878,7 +884,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             window_accel2, first_time, first_value,
         )  # fmt: skip
         if avoid_on:
-            step_move = largest_step(pos, new_pos, movers)
+            step_move = largest_step(pos, new_pos, movers, last_pos)
             travel += step_move
         if resting > 0 or avoid_on:  # selection and the filter's grid need it
             fastest[0] = _fastest(vel, movers, fastest[0])

@@ -137,7 +137,8 @@ def _separate(table: np.ndarray, pos: np.ndarray, t: float, target: np.ndarray, 
     separation_serial(
         table, pos, exists, target, t, (starts, items, mask, inv_cell, params[REACH]), params,
         arrays["obstacles"], arrays["avoid_followers"], arrays["avoid_flags"],
-        arrays["avoid_run"], arrays["avoid_obstacles"], everyone, everyone,
+        arrays["avoid_run"], arrays["avoid_obstacles"], np.zeros(len(pos), dtype=np.int64),
+        everyone,
     )  # fmt: skip
 
 
