@@ -94,7 +94,8 @@ def _filtered(shape: str, height: float) -> tuple[tuple[float, float, float], bo
     exists = np.ones(2, dtype=np.bool_)
     sensing = (np.zeros(2), np.zeros(2, dtype=np.int64), 0.0, 0)
     inv_cell = 1.0 / 2.0
-    cells = (*grid.build(pos, np.array([1]), inv_cell), inv_cell, 2.0)
+    starts, items, mask, item_cells = grid.build_keyed(pos, np.array([1]), inv_cell)
+    cells = (starts, items, mask, inv_cell, 2.0, item_cells)
     params = np.array([0.3, 0.01, 100.0, 0.6])
     rows = np.zeros((CONSTRAINTS, 7))
     obstacles = obstacle_row(Obstacle(shape, SHAPES[shape]))[None]

@@ -111,27 +111,48 @@ def _sensed_velocity(sensing, hist, s, tick, tick_steps, dt, i, j, ox, oy, oz):
 
 
 @njit(cache=True, inline="always")
-def _within(pos, exists, cells, i, radius, out):
-    """The existing agents other than ``i`` within ``radius`` (m) of it, in index order, into
-    ``out[:count]`` (only counted when ``out`` is too short); returns ``count``. ``cells`` is
-    a grid of the step whose 27 cells around ``i`` hold every agent within ``radius``."""
-    starts, items, mask, inv_cell, _ = cells
-    buckets = np.empty(27, dtype=np.int64)
+def _bucket_of(cells, cx, cy, cz, q):
+    """The ``q``-th of the 27 cells around cell ``(cx, cy, cz)`` and its bucket's items
+    ``items[begin:end]`` (those of other cells sharing the bucket among them)."""
+    starts, mask = cells[0], cells[2]
+    nx, ny, nz = grid.neighbour_cell(cx, cy, cz, q)
+    b = grid.bucket(nx, ny, nz, mask)
+    return nx, ny, nz, starts[b], starts[b + 1]
+
+
+@njit(cache=True, inline="always")
+def _in_cell(cells, k, nx, ny, nz):
+    """Whether item ``k`` of the grid was hashed in cell ``(nx, ny, nz)``."""
+    item_cells = cells[5]
+    return item_cells[k, 0] == nx and item_cells[k, 1] == ny and item_cells[k, 2] == nz
+
+
+@njit(cache=True, inline="always")
+def _within(pos, exists, cells, i, radius):
+    """The existing agents other than ``i`` within ``radius`` (m) of it, in index order.
+    ``cells`` is ``(starts, items, mask, inv_cell, reach, item_cells)``, a grid
+    (:func:`swarmnav.util.grid.build_keyed`) whose 27 cells around ``i`` hold every agent
+    within ``radius``."""
+    items, inv_cell = cells[1], cells[3]
     px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
     cx, cy, cz = grid.cell_of(px, py, pz, inv_cell)
+    size = 0
+    for q in range(27):
+        _, _, _, begin, end = _bucket_of(cells, cx, cy, cz, q)
+        size += end - begin
+    out = np.empty(size, dtype=np.int64)
     radius2 = radius * radius
     count = 0
-    for q in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, buckets)):
-        for k in range(starts[buckets[q]], starts[buckets[q] + 1]):
+    for q in range(27):
+        nx, ny, nz, begin, end = _bucket_of(cells, cx, cy, cz, q)
+        for k in range(begin, end):
             j = items[k]
-            d2 = (pos[j, 0] - px) ** 2 + (pos[j, 1] - py) ** 2 + (pos[j, 2] - pz) ** 2
-            if j != i and exists[j] and d2 <= radius2:
-                if count < len(out):
-                    out[count] = j
+            if j == i or not exists[j] or not _in_cell(cells, k, nx, ny, nz):
+                continue
+            if (pos[j, 0] - px) ** 2 + (pos[j, 1] - py) ** 2 + (pos[j, 2] - pz) ** 2 <= radius2:
+                out[count] = j
                 count += 1
-    if count <= len(out):
-        out[:count] = np.sort(out[:count])
-    return count
+    return np.sort(out[:count])
 
 
 def filter_follower(
@@ -149,10 +170,7 @@ def filter_follower(
     distance, gamma, reach = params[DISTANCE], params[GAMMA], params[REACH]
     count = 0
     ox, oy, oz = _own_velocity(hist, s, tick_steps, dt, i)
-    near = np.empty(0, dtype=np.int64)
-    near = np.empty(_within(pos, exists, cells, i, cells[4], near), dtype=np.int64)
-    for k in range(_within(pos, exists, cells, i, cells[4], near)):
-        j = near[k]
+    for j in _within(pos, exists, cells, i, cells[4]):
         seen, dx, dy, dz = detects(table, sensing, hist, s, i, j, tick, exists)
         r = math.sqrt(dx * dx + dy * dy + dz * dz)
         if not seen or not in_reach(r, reach):
@@ -177,15 +195,15 @@ def filter_follower(
 def _scan(pos, exists, cells, i, radius, touch):
     """Agent ``i``'s distance (m) to the nearest other existing agent within ``radius`` of it
     (inf if none) and how many lie closer than ``touch`` (m, at most ``radius``)."""
-    starts, items, mask, inv_cell, _ = cells
-    buckets = np.empty(27, dtype=np.int64)
+    items, inv_cell = cells[1], cells[3]
     radius2, touch2 = radius * radius, touch * touch
     nearest, touching = math.inf, 0
     cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
-    for q in range(grid.distinct_neighbour_buckets(cx, cy, cz, mask, buckets)):
-        for k in range(starts[buckets[q]], starts[buckets[q] + 1]):
+    for q in range(27):
+        nx, ny, nz, begin, end = _bucket_of(cells, cx, cy, cz, q)
+        for k in range(begin, end):
             j = items[k]
-            if j != i and exists[j]:
+            if j != i and exists[j] and _in_cell(cells, k, nx, ny, nz):
                 d2 = (
                     (pos[j, 0] - pos[i, 0]) ** 2
                     + (pos[j, 1] - pos[i, 1]) ** 2
@@ -211,12 +229,12 @@ def _nearest(pos, exists, cells, radius, touch, follower_mon, touch_count):
 @njit(cache=True)
 def _nearest_other(pos, exists, cells, i, nearest):
     """The lowest-numbered agent at distance ``nearest`` from agent ``i`` (for the report)."""
-    starts, items, mask, inv_cell, _ = cells
+    items, inv_cell = cells[1], cells[3]
     found = -1
     cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
     for q in range(27):
-        b = grid.neighbour_bucket(cx, cy, cz, q, mask)
-        for k in range(starts[b], starts[b + 1]):
+        _, _, _, begin, end = _bucket_of(cells, cx, cy, cz, q)
+        for k in range(begin, end):
             j = items[k]
             d = math.sqrt(
                 (pos[j, 0] - pos[i, 0]) ** 2
@@ -314,9 +332,9 @@ def separation_moved(
     distances to the obstacles, and each pair of one of them and an agent within ``radius``
     (m: at least D plus twice the step's largest move) that comes into or out of contact,
     which updates ``touch_count`` of both. A pair of agents that did not move adds nothing
-    new. ``scratch`` is ``(is_moved, changed, near)``: a flag per agent, all False (left so),
-    and two index arrays of one entry per agent."""
-    is_moved, changed, near = scratch
+    new. ``scratch`` is ``(is_moved, changed)``: a flag per agent, all False (left so), and
+    an index array of one entry per agent."""
+    is_moved, changed = scratch
     touch = params[DISTANCE] * (1.0 - VIOLATION_TOLERANCE)
     touch2 = touch * touch
     for m in range(len(moved)):
@@ -330,8 +348,7 @@ def separation_moved(
         if nearest < run_mon[MIN_PAIR]:
             run_mon[MIN_PAIR], run_mon[MIN_PAIR_TIME] = nearest, t
         follower_mon[i, NEAREST] = nearest
-        for k in range(_within(pos, exists, cells, i, radius, near)):
-            j = near[k]
+        for j in _within(pos, exists, cells, i, radius):
             if is_moved[j] and j < i:
                 continue  # the pair is counted from j
             now = (

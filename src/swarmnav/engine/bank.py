@@ -168,9 +168,10 @@ def _bank_tick(table, sensing, control, hist, k, pos, state, cmd, best, budget, 
 @njit(cache=True)
 def _filter_cells(table, sensing, hist, pos, exists, params):
     """The grid of the existing agents at ``pos`` for the safety filter, ``(starts, items,
-    mask, inv_cell, cell)``: every agent that a follower may sense within the filter's reach
-    (delayed, noisy) lies within ``cell`` (m) of it, for no agent's position in the ring
-    ``hist`` lies farther than the ring's spread from its ``pos``."""
+    mask, inv_cell, cell, item_cells)`` (:func:`swarmnav.util.grid.build_keyed`): every
+    agent that a follower may sense within the filter's reach (delayed, noisy) lies within
+    ``cell`` (m) of it, for no agent's position in the ring ``hist`` lies farther than the
+    ring's spread from its ``pos``."""
     rho_max, noise_max = 0.0, 0.0
     for i in range(1, pos.shape[0]):
         rho_max = max(rho_max, table[i, RHO])
@@ -178,14 +179,15 @@ def _filter_cells(table, sensing, hist, pos, exists, params):
     reach = min(rho_max, params[REACH])
     cell = max(sensing_cell(reach, _spread(hist, pos), 1, 1.0, noise_max), params[DISTANCE])
     inv_cell = 1.0 / cell
-    starts, items, mask = grid.build(pos, existing_agents(exists), inv_cell)
-    return starts, items, mask, inv_cell, cell
+    starts, items, mask, item_cells = grid.build_keyed(pos, existing_agents(exists), inv_cell)
+    return starts, items, mask, inv_cell, cell, item_cells
 
 
 @njit(cache=True)
 def _no_cells():
     """An empty grid, for a bank without the safety filter."""
-    return np.zeros(17, dtype=np.int64), np.zeros(0, dtype=np.int64), np.int64(15), 1.0, 0.0
+    starts, items = np.zeros(17, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return starts, items, np.int64(15), 1.0, 0.0, np.zeros((0, 3), dtype=np.int64)
 
 
 def filter_arrays(avoidance: Avoidance | None, bound: float, n_agents: int) -> tuple:

@@ -801,13 +801,10 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     )
     members = existing_agents(exists)
     g_starts, g_items, g_mask = grid.build(pos, members[:0], 1.0)
-    cells = (g_starts, g_items, g_mask, 1.0, 0.0)
+    g_item_cells = np.zeros((0, 3), dtype=np.int64)
+    cells = (g_starts, g_items, g_mask, 1.0, 0.0, g_item_cells)
     n_avoid = n_agents if avoid_on else 0
-    watch_scratch = (
-        np.zeros(n_avoid, dtype=np.bool_),
-        np.empty(n_avoid, dtype=np.int64),
-        np.empty(n_avoid, dtype=np.int64),
-    )
+    watch_scratch = (np.zeros(n_avoid, dtype=np.bool_), np.empty(n_avoid, dtype=np.int64))
     touch_count = np.zeros(n_avoid, dtype=np.int64)
     last_pos = pos[:n_avoid].copy()
     built_cell, travel, step_move, watch_all, moving_stale = 0.0, 0.0, 0.0, True, True
@@ -835,8 +832,10 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             need = max(avoid_cell, avoid_params[RADIUS] + 2.0 * step_move)
             if not AVOID_SHORTCUTS or need + travel > built_cell:
                 built_cell, travel = need * (GRID_SLACK if AVOID_SHORTCUTS else 1.0), 0.0
-                g_starts, g_items, g_mask = grid.build(pos, members, 1.0 / built_cell)
-            cells = (g_starts, g_items, g_mask, 1.0 / built_cell, avoid_cell)
+                g_starts, g_items, g_mask, g_item_cells = grid.build_keyed(
+                    pos, members, 1.0 / built_cell
+                )
+            cells = (g_starts, g_items, g_mask, 1.0 / built_cell, avoid_cell, g_item_cells)
         if s % tick_steps == 0:
             cell = sensing_cell(rho_max, fastest[0], max_delay + tick_steps + 1, dt, noise_max)
             inv_cell = 1.0 / cell

@@ -133,9 +133,10 @@ def _separate(table: np.ndarray, pos: np.ndarray, t: float, target: np.ndarray, 
     exists = np.ones(len(pos), dtype=np.bool_)
     inv_cell = 1.0 / params[REACH]
     everyone = existing_agents(exists)  # every drone moves: all are monitored at every tick
-    starts, items, mask = grid.build(pos, everyone, inv_cell)
+    starts, items, mask, item_cells = grid.build_keyed(pos, everyone, inv_cell)
+    cells = (starts, items, mask, inv_cell, params[REACH], item_cells)
     separation_serial(
-        table, pos, exists, target, t, (starts, items, mask, inv_cell, params[REACH]), params,
+        table, pos, exists, target, t, cells, params,
         arrays["obstacles"], arrays["avoid_followers"], arrays["avoid_flags"],
         arrays["avoid_run"], arrays["avoid_obstacles"], np.zeros(len(pos), dtype=np.int64),
         everyone,

@@ -62,6 +62,28 @@ def build(pos, members, inv_cell):
 
 
 @njit(cache=True)
+def build_keyed(pos, members, inv_cell):
+    """:func:`build`, with each item's cell: returns ``(starts, items, mask, item_cells)``,
+    ``item_cells[k]`` the integer cell of ``items[k]`` at ``pos``. A query that visits a cell
+    takes only the items of that cell (:func:`neighbour_cell`), so it meets each agent once
+    even where cells share a bucket, and meets it from the cell it was hashed in even after
+    it has moved."""
+    starts, items, mask = build(pos, members, inv_cell)
+    item_cells = np.empty((len(items), 3), dtype=np.int64)
+    for k in range(len(items)):
+        m = items[k]
+        for c in range(3):
+            item_cells[k, c] = cell_index(pos[m, c], inv_cell)
+    return starts, items, mask, item_cells
+
+
+@njit(cache=True, inline="always")
+def neighbour_cell(cx, cy, cz, q):
+    """The ``q``-th (0..26) of the 27 cells around cell ``(cx, cy, cz)``."""
+    return cx + q // 9 - 1, cy + (q // 3) % 3 - 1, cz + q % 3 - 1
+
+
+@njit(cache=True)
 def gather(pos, items):
     """``pos[items]`` (shape (m, 3)): the agents' positions in bucket order, so that a sweep
     of a bucket reads memory in order."""
