@@ -348,6 +348,8 @@ def separation_moved(
         if nearest < run_mon[MIN_PAIR]:
             run_mon[MIN_PAIR], run_mon[MIN_PAIR_TIME] = nearest, t
         follower_mon[i, NEAREST] = nearest
+        if nearest > radius and radius <= params[RADIUS]:
+            continue  # no pair of it was or is closer than D: none is within radius now
         for j in _within(pos, exists, cells, i, radius):
             if is_moved[j] and j < i:
                 continue  # the pair is counted from j

@@ -634,20 +634,20 @@ def _move(
     window_accel2,
     first_time,
     first_value,
+    movers,
 ):
-    """Step ``s`` for every follower: actuation (``model``, ``lag``: :func:`lag_rate` per agent),
-    the monitors on the true state, Euler. Returns how many existing followers have no
-    existing target within their sensing radius."""
+    """Step ``s`` for the followers of ``movers`` (the others are at rest, or gone, and stay):
+    actuation (``model``, ``lag``: :func:`lag_rate` per agent), the monitors on the true
+    state, Euler. Returns how many of them have no existing target within their sensing
+    radius."""
     inv_bound2 = 1.0 / (bound * bound)
     # an ideal robot's velocity is its command, held between ticks: it changes once a tick,
     # and its acceleration is that change over the tick
     inv_dt2 = 1.0 / (dt * dt * (tick_steps * tick_steps if model == ACTUATION_IDEAL else 1))
     loose = 0
-    for i in prange(1, pos.shape[0]):
-        if not exists[i]:
-            for c in range(3):
-                new_pos[i, c] = pos[i, c]
-                vel[i, c] = 0.0
+    for m in prange(len(movers)):
+        i = movers[m]
+        if i == 0 or not exists[i]:
             continue
         j = target[i]
         r = math.inf
@@ -713,8 +713,9 @@ def sensing_cell(rho_max, fastest, steps, dt, noise_max):
 
 
 @njit(cache=True)
-def _apply_faults(fault_step, fault_mode, s, exists, halted):
-    """Faults due at step ``s``; returns whether an agent vanished."""
+def _apply_faults(fault_step, fault_mode, s, exists, halted, vel):
+    """Faults due at step ``s``; returns whether an agent vanished (it stays where it was,
+    at rest)."""
     vanished = False
     for i in range(1, len(fault_step)):
         if fault_step[i] == s:
@@ -722,6 +723,7 @@ def _apply_faults(fault_step, fault_mode, s, exists, halted):
                 halted[i] = True
             elif fault_mode[i] == FAULT_VANISH:
                 exists[i] = False
+                vel[i, 0], vel[i, 1], vel[i, 2] = 0.0, 0.0, 0.0
                 vanished = True
     return vanished
 
@@ -780,7 +782,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         lag[i] = lag_rate(model, time_constant[i], dt)
     sensing = (noise, delay, dropout, seed)
     control = (tick_steps, dt, bound, lost_mode, lost_timeout)
-    new_pos = np.empty_like(pos)
+    new_pos = pos.copy()
     visited = np.zeros(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
     parent = np.full(n_agents, -1, dtype=np.int64)
@@ -816,7 +818,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             _add_paths(hist, path, s, movers)
         if has_faults:
             moving_stale = True
-        if has_faults and _apply_faults(fault_step, fault_mode, s, exists, halted):
+        if has_faults and _apply_faults(fault_step, fault_mode, s, exists, halted, vel):
             tree_valid = False
             resting = len(_resting_members(target, exists, halted))
             movers = _movers(target, exists, halted)
@@ -880,8 +882,9 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         loose = move(
             table, model, lag, pos, new_pos, vel, acc, cmd, exists, halted,
             target, s, t, dt, tick_steps, bound, max_r_ratio, min_r, max_speed2, max_accel2,
-            window_accel2, first_time, first_value,
+            window_accel2, first_time, first_value, movers,
         )  # fmt: skip
+        loose += resting  # a follower at rest has no target
         if avoid_on:
             step_move = largest_step(pos, new_pos, movers, last_pos)
             travel += step_move

@@ -95,7 +95,7 @@ def _observe(table, k, period, bound, pos, vel, true_vel, monitors, frames, writ
     loose = move_serial(
         table, ACTUATION_IDEAL, lag, pos, scratch, vel, scratch, true_vel, exists,
         halted, target, k, t, period, 1, bound, max_r_ratio, min_r, max_speed2, max_accel2,
-        window_accel2, first_time, first_value,
+        window_accel2, first_time, first_value, np.arange(pos.shape[0]),
     )  # fmt: skip
     vel[0] = true_vel[0]
     visited, queue, parent, valid = graph
