@@ -531,6 +531,8 @@ def _tick(
     for i in prange(1, hist.shape[1]):
         if not exists[i] or halted[i]:
             continue
+        if target[i] == NO_TARGET and (tick < 1 or chosen[i] == NO_TARGET):
+            continue  # at rest, and stays: its command stays 0
         if target[i] == NO_TARGET and tick >= 1 and chosen[i] != NO_TARGET:
             target[i] = chosen[i]
             t_select[i] = (tick - 1) * period + chosen_tau[i] * period
