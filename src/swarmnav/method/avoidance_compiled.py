@@ -93,7 +93,8 @@ def _across(ax, ay, az):
 @njit(cache=True, inline="always")
 def _box_like(q1, q2, q3, e1x, e1y, e1z, e2x, e2y, e2z, e3x, e3y, e3z):
     """Signed distance and normal of an intersection of slabs, from how far the point lies
-    outside each (``q``, m) along its outward direction ``e`` (the directions orthogonal)."""
+    outside each (``q``, m) along its outward direction ``e`` (the directions orthogonal).
+    Inside, the nearest face gives the normal; on ties the first slab's, then the second's."""
     o1, o2, o3 = max(q1, 0.0), max(q2, 0.0), max(q3, 0.0)
     outside = math.sqrt(o1 * o1 + o2 * o2 + o3 * o3)
     if outside > 0.0:
@@ -177,7 +178,9 @@ def safe_command(ux, uy, uz, rows, count, speed):
     meets them all (the ball within a relative ``2 FEASIBLE``). Returns ``(vx, vy, vz, active)``.
 
     Dykstra's alternating projections (the half-spaces and the ball, at most :data:`SWEEPS`
-    sweeps) converge to that nearest point when the sets meet. If a constraint is still
+    sweeps) converge to that nearest point when the sets meet; they stop once an iterate
+    meets every constraint and moved less than the tolerance over its sweep (the first
+    iterate that meets them all is in general not yet the nearest). If a constraint is still
     broken after them, the command is scaled towards 0, which meets every constraint with
     ``b <= 0`` (those of agents and obstacles not closer than D); constraints with ``b > 0``
     (a leader coming closer) may then stay broken, and the monitors count what follows."""
@@ -194,6 +197,7 @@ def safe_command(ux, uy, uz, rows, count, speed):
     x, y, z = ux, uy, uz
     px = py = pz = 0.0
     for _ in range(SWEEPS):
+        sx, sy, sz = x, y, z
         for k in range(count):
             ax, ay, az, b = rows[k, 0], rows[k, 1], rows[k, 2], rows[k, 3]
             yx, yy, yz = x + rows[k, 4], y + rows[k, 5], z + rows[k, 6]
@@ -207,7 +211,7 @@ def safe_command(ux, uy, uz, rows, count, speed):
         cut = speed / size if size > speed else 1.0
         x, y, z = yx * cut, yy * cut, yz * cut
         px, py, pz = yx - x, yy - y, yz - z
-        worst = 0.0
+        worst = max(abs(x - sx), abs(y - sy), abs(z - sz))  # a feasible iterate may still move
         for k in range(count):
             worst = max(worst, rows[k, 3] - (rows[k, 0] * x + rows[k, 1] * y + rows[k, 2] * z))
         if worst <= tolerance:

@@ -1,0 +1,101 @@
+"""The signed distance and outward normal of every obstacle shape, off the axes and off the
+origin: a tilted plane, a sphere, a box with unequal sides from each side, its corner and
+its centre, and a cylinder through its side, caps and axis, upright and tilted."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from swarmnav.method.avoidance import Obstacle, obstacle_row
+from swarmnav.method.avoidance_compiled import obstacle_distance
+
+
+def _distance(shape: str, at, **values):
+    return obstacle_distance(obstacle_row(Obstacle(shape, values)), *at)
+
+
+def test_a_tilted_plane_off_the_origin():
+    # unit normal (1, 2, 2) / 3; (2, 4, 6) - (1, 2, 3) = (1, 2, 3) lies (1 + 4 + 6) / 3 above
+    got = _distance("plane", (2.0, 4.0, 6.0), point=(1.0, 2.0, 3.0), normal=(1.0, 2.0, 2.0))
+    assert got == pytest.approx((11.0 / 3.0, 1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0))
+
+
+def test_a_sphere_off_the_origin():
+    centre = np.array([1.0, -2.0, 3.0])
+    got = _distance("sphere", centre + 2.0 * np.array([0.6, 0.0, 0.8]), center=tuple(centre),
+                    radius=0.5)  # fmt: skip
+    assert got == pytest.approx((1.5, 0.6, 0.0, 0.8))
+
+
+BOX = {"min": (0.0, 0.0, 0.0), "max": (1.0, 2.0, 3.0)}
+
+
+@pytest.mark.parametrize(
+    ("point", "expected"),
+    [
+        ((1.5, 1.0, 1.5), (0.5, 1.0, 0.0, 0.0)),
+        ((-0.5, 1.0, 1.5), (0.5, -1.0, 0.0, 0.0)),
+        ((0.5, 2.5, 1.5), (0.5, 0.0, 1.0, 0.0)),
+        ((0.5, -0.5, 1.5), (0.5, 0.0, -1.0, 0.0)),
+        ((0.5, 1.0, 3.5), (0.5, 0.0, 0.0, 1.0)),
+        ((0.5, 1.0, -0.5), (0.5, 0.0, 0.0, -1.0)),
+        ((2.0, 3.0, 4.0), (math.sqrt(3.0), *[1.0 / math.sqrt(3.0)] * 3)),  # off a corner
+        ((0.5, 1.9, 1.5), (-0.1, 0.0, 1.0, 0.0)),  # inside, nearest the +y face
+        ((0.5, 1.0, 0.2), (-0.2, 0.0, 0.0, -1.0)),  # inside, nearest the bottom
+    ],
+    ids=["+x", "-x", "+y", "-y", "+z", "-z", "corner", "inside +y", "inside -z"],
+)
+def test_a_box_from_each_side(point, expected):
+    assert _distance("box", point, **BOX) == pytest.approx(expected)
+
+
+def test_at_the_centre_of_a_cube_the_first_axis_gives_the_normal():
+    # every face is 1 m away: on ties the x slab, then the y slab, is the nearest face
+    assert _distance("box", (1.0, 1.0, 1.0), min=(0.0, 0.0, 0.0), max=(2.0, 2.0, 2.0)) == (
+        -1.0, 1.0, 0.0, 0.0,
+    )  # fmt: skip
+    assert _distance("box", (2.0, 1.0, 1.0), min=(0.0, 0.0, 0.0), max=(4.0, 2.0, 2.0)) == (
+        -1.0, 0.0, 1.0, 0.0,
+    )  # fmt: skip
+
+
+CYLINDER = {"base": (1.0, 2.0, 3.0), "axis": (0.0, 0.0, 1.0), "radius": 1.0, "height": 2.0}
+
+
+@pytest.mark.parametrize(
+    ("point", "expected"),
+    [
+        ((3.0, 2.0, 4.0), (1.0, 1.0, 0.0, 0.0)),  # beside, along +x from the axis
+        ((1.0, 0.5, 4.0), (0.5, 0.0, -1.0, 0.0)),  # beside, along -y
+        ((1.0, 2.0, 5.5), (0.5, 0.0, 0.0, 1.0)),  # above the top cap, on the axis
+        ((1.0, 2.5, 2.0), (1.0, 0.0, 0.0, -1.0)),  # below the base, within the radius
+        ((3.0, 2.0, 6.0), (math.sqrt(2.0), *[1.0 / math.sqrt(2.0), 0.0, 1.0 / math.sqrt(2.0)])),
+        ((1.6, 2.0, 4.0), (-0.4, 1.0, 0.0, 0.0)),  # inside, nearest the side
+    ],
+    ids=["side +x", "side -y", "top", "base", "rim", "inside"],
+)
+def test_a_cylinder_off_the_origin(point, expected):
+    assert _distance("cylinder", point, **CYLINDER) == pytest.approx(expected)
+
+
+def test_a_tilted_cylinder():
+    # axis (0, 0.6, 0.8) from the origin: 5 m up the axis and 2 m across it along +x
+    got = _distance("cylinder", (2.0, 3.0, 4.0), base=(0.0, 0.0, 0.0), axis=(0.0, 0.6, 0.8),
+                    radius=1.0, height=10.0)  # fmt: skip
+    assert got == pytest.approx((1.0, 1.0, 0.0, 0.0))
+
+
+@pytest.mark.parametrize(
+    "axis", [(0.0, 0.0, 1.0), (0.0, 0.6, 0.8), (0.96, 0.28, 0.0), (-1.0, 0.0, 0.0)]
+)
+def test_on_the_axis_the_normal_is_a_unit_vector_across_it(axis):
+    # halfway up a thin cylinder the side (0.5 m away) is nearer than either cap (5 m)
+    mid = 5.0 * np.array(axis)
+    signed, *normal = _distance("cylinder", tuple(mid), base=(0.0, 0.0, 0.0), axis=axis,
+                                radius=0.5, height=10.0)  # fmt: skip
+    assert signed == pytest.approx(-0.5)
+    assert np.linalg.norm(normal) == pytest.approx(1.0)
+    assert np.dot(normal, axis) == pytest.approx(0.0, abs=1e-12)

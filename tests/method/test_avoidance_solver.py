@@ -1,0 +1,129 @@
+"""The safety filter's solver on hand-derived cases: the table of at most 24 constraints (the
+tightest kept), the nearest point of two constraints at an angle, the speed ball along every
+axis, a table reused from follower to follower, and conflicting constraints (scaled towards 0
+only for those with ``b <= 0``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from swarmnav.method.avoidance_compiled import CONSTRAINTS, add_constraint, safe_command
+
+KEPT = 24
+"""docs/avoidance.md: at most 24 constraints, the tightest kept."""
+
+
+def _rows(*constraints):
+    rows = np.zeros((CONSTRAINTS, 7))  # as the engine and the controller allocate them
+    count = 0
+    for a, b in constraints:
+        count = add_constraint(rows, count, *a, b)
+    return rows, count
+
+
+def test_each_constraint_takes_the_next_row():
+    rows, count = _rows(((1.0, 0.0, 0.0), -0.1), ((0.0, 1.0, 0.0), -0.2))
+    assert count == 2
+    np.testing.assert_array_equal(rows[:2, :4], [[1.0, 0.0, 0.0, -0.1], [0.0, 1.0, 0.0, -0.2]])
+    assert not rows[2:].any()
+
+
+@pytest.mark.parametrize("loosest", [0, 5, KEPT - 1])
+def test_a_full_table_replaces_its_loosest_constraint_by_a_tighter_one(loosest):
+    bs = [-0.5 - 0.01 * k for k in range(KEPT)]
+    bs[loosest] = -1.0
+    rows, count = _rows(*[((0.0, 0.0, 1.0), b) for b in bs])
+    assert count == KEPT
+    count = add_constraint(rows, count, 1.0, 0.0, 0.0, -2.0)  # looser than every kept one
+    assert count == KEPT
+    np.testing.assert_array_equal(rows[:KEPT, 3], bs)
+    count = add_constraint(rows, count, 1.0, 0.0, 0.0, -0.2)  # tighter than the loosest
+    assert count == KEPT
+    expected = list(bs)
+    expected[loosest] = -0.2
+    np.testing.assert_array_equal(rows[:KEPT, 3], expected)
+    np.testing.assert_array_equal(rows[loosest, :3], [1.0, 0.0, 0.0])
+
+
+def test_a_twenty_fifth_constraint_drops_the_loosest_even_if_it_binds():
+    # ux <= 0.35 binds u0 = (0.5, 0, 0) but is the loosest (b = -0.35); the 24 tighter ones
+    # (uz >= -0.1) do not bind, so once it is dropped u0 passes unchanged
+    rows, count = _rows(((-1.0, 0.0, 0.0), -0.35), *[((0.0, 0.0, 1.0), -0.1)] * KEPT)
+    assert count == KEPT
+    assert safe_command(0.5, 0.0, 0.0, rows, count, 0.6) == (0.5, 0.0, 0.0, False)
+    rows, count = _rows(((-1.0, 0.0, 0.0), -0.35), *[((0.0, 0.0, 1.0), -0.1)] * (KEPT - 1))
+    assert safe_command(0.5, 0.0, 0.0, rows, count, 0.6)[0] == pytest.approx(0.35, abs=1e-12)
+
+
+A1, A2 = (0.0, 0.6, 0.8), (0.8, 0.0, 0.6)
+"""Two unit normals at an angle (a1 . a2 = 0.48)."""
+
+
+def test_two_constraints_at_an_angle_meet_at_the_nearest_point():
+    # from u0 = 0, a1 . u >= 0.1 and a2 . u >= 0.1 both bind: u = l (a1 + a2) with
+    # l (1 + 0.48) = 0.1. The first point alternating projections find that meets both,
+    # (0.0416, 0.06, 0.1112), is farther from u0.
+    rows, count = _rows((A1, 0.1), (A2, 0.1))
+    vx, vy, vz, active = safe_command(0.0, 0.0, 0.0, rows, count, 1.0)
+    assert active
+    lam = 0.1 / 1.48
+    expected = [lam * (p + q) for p, q in zip(A1, A2, strict=True)]
+    assert (vx, vy, vz) == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_command_faster_than_the_bound_is_cut_to_the_ball(axis):
+    u = np.zeros(3)
+    u[axis] = 1.0
+    rows, count = _rows()
+    vx, vy, vz, active = safe_command(*u, rows, count, 0.5)
+    assert active
+    assert (vx, vy, vz) == pytest.approx(0.5 * u, abs=1e-12)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_the_ball_and_a_half_space_along_each_axis_meet_at_the_nearest_point(axis):
+    # u . e_axis >= 0.1 and |u| <= 0.5 from u0 = e_next: (sqrt(0.24) e_next + 0.1 e_axis)
+    normal, start = np.zeros(3), np.zeros(3)
+    normal[axis] = 1.0
+    start[(axis + 1) % 3] = 1.0
+    rows, count = _rows((tuple(normal), 0.1))
+    v = safe_command(*start, rows, count, 0.5)[:3]
+    assert v == pytest.approx(math.sqrt(0.24) * start + 0.1 * normal, abs=1e-9)
+
+
+def test_a_table_reused_for_the_next_follower_gives_what_a_fresh_one_gives():
+    rows, count = _rows((A1, 0.1), (A2, 0.1))
+    first = safe_command(0.0, 0.0, 0.0, rows, count, 1.0)
+    assert rows[:count, 4:].any()  # the projections' work columns
+    again = safe_command(0.0, 0.0, 0.0, rows, count, 1.0)
+    assert again == first
+
+
+E = (0.0, 0.6, 0.8)
+
+
+def test_conflicting_constraints_scale_the_command_until_those_with_b_at_most_0_hold():
+    # e . u <= 0.2 (b = -0.2, kept by scaling) and e . u >= 0.4 (b = 0.4, a leader coming
+    # closer) cannot both hold: the projections end on the second, u = 0.4 e + (0.3, 0, 0),
+    # which is scaled by 0.2 / 0.4
+    minus_e = tuple(-c for c in E)
+    rows, count = _rows((minus_e, -0.2), (E, 0.4))
+    u0 = np.array([0.3, 0.0, 0.0]) + 0.5 * np.array(E)
+    v = safe_command(*u0, rows, count, 1.0)
+    assert v[3]
+    assert v[:3] == pytest.approx(0.5 * (np.array([0.3, 0.0, 0.0]) + 0.4 * np.array(E)), abs=1e-9)
+
+
+def test_conflicting_constraints_with_b_above_0_are_left_unscaled():
+    # e . u <= -0.1 (b = 0.1) and e . u >= 0.4 (b = 0.4): nothing with b <= 0 is broken, so
+    # the command is the projections' last iterate, on the second half-space, inside the ball
+    minus_e = tuple(-c for c in E)
+    rows, count = _rows((minus_e, 0.1), (E, 0.4))
+    v = safe_command(0.0, 0.0, 1.0, rows, count, 1.0)
+    assert v[3]
+    # u0 = (0, 0, 1) = 0.8 e + (0, -0.48, 0.36): its part across e is kept
+    assert v[:3] == pytest.approx((0.0, -0.48 + 0.24, 0.36 + 0.32), abs=1e-9)
