@@ -5,6 +5,8 @@ with Numba's JIT off (``make mutate``)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -140,22 +142,31 @@ OFFSETS = [
 ]
 
 
+FAR = np.array([(-1000.0 - 20.0 * i, 20.0 * j, -1000.0) for i in range(25) for j in range(40)])
+"""1000 resting followers far from everything: a selection grid of 2048 buckets, so a
+neighbouring cell left out of the search is almost never met through a shared bucket."""
+
+
 @pytest.mark.parametrize("offset", OFFSETS)
-def test_a_crossing_in_each_neighbouring_grid_cell_is_seen(offset):
-    # The selection grid's cells are rho = 9 m wide. The leader sits 0.1 m inside the side of
-    # its cell facing `offset`, and a resting follower 7.02 m away in that direction, in the
-    # neighbouring cell; the leader moves 0.05 m per step toward it and crosses its
-    # rho' = 7 at 0.4 of the first step.
+def test_a_crossing_in_each_neighbouring_cell_of_a_large_grid_is_seen(offset):
+    # The grid's cells (9 m) start at the leader's start, where the engine's coordinates do.
+    # The leader runs 17.9 m along each axis of `offset` (to 0.1 m inside the face of its
+    # cell facing `offset`) and on towards a resting follower 7.02 m further, in the
+    # neighbouring cell; it crosses its rho' = 7 after (17.9 |offset| + 0.02) m at 3 m/s.
     o = np.array(offset, dtype=float)
     u = o / np.linalg.norm(o)
-    leader = np.full(3, 4.5) + 4.4 * o
-    follower = leader + 7.02 * u
-    assert tuple(np.floor(follower / 9.0).astype(int)) == offset
-    path = sn.from_segments(leader, 1.0, [(10.0, u)])
+    run = 17.9 * np.linalg.norm(o)
+    follower = (run + 7.02) * u
+    assert tuple(np.floor(run * u / 9.0).astype(int) + o.astype(int)) == tuple(
+        np.floor(follower / 9.0).astype(int)
+    )
+    path = sn.from_segments(np.zeros(3), 3.0, [(20.0, u)])
+    duration = 0.1 * math.ceil((run + 0.5) / 0.3)
     scenario = sn.Scenario(
-        followers=(F9,), positions=np.array([leader, follower]), leader=path, dt=0.05,
-        duration=0.1, record_every=1, allow_unsafe=True,
+        followers=(F9,) * (1 + len(FAR)), positions=np.vstack([np.zeros(3), follower, FAR]),
+        leader=path, dt=0.1, duration=duration, record_every=1000, allow_unsafe=True,
     )  # fmt: skip
     result = sn.simulate(scenario)
     assert result.targets[1] == 0
-    assert result.t_select[1] == pytest.approx(0.02, abs=1e-9)
+    assert result.t_select[1] == pytest.approx((run + 0.02) / 3.0, abs=1e-9)
+    assert (result.targets[2:] == -1).all()

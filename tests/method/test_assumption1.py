@@ -12,6 +12,7 @@ import swarmnav as sn
 from swarmnav.method.placement import (
     assumption1_problems,
     check_placement,
+    describe_unreachable,
     generate_placement,
     placement_tree,
 )
@@ -193,3 +194,58 @@ def test_a_link_at_exactly_the_tolerated_reach_counts():
         visited, queue = np.zeros(3, dtype=bool), np.zeros(3, dtype=np.int64)
         assert leader_semi_connected_grid(table, pos, visited, queue) == connected
         assert visited.tolist() == [True, connected, connected]
+
+
+def test_exactly_twenty_unreachable_followers_are_all_listed():
+    positions = [(0, 0, 0)] + [(100.0 + 10.0 * i, 0, 0) for i in range(20)]
+    listed = ", ".join(str(i) for i in range(1, 21))
+    assert problems([WIDE] * 20, positions)[-1] == (
+        f"followers {listed}: not reachable from the leader in the initial sensing graph"
+    )
+
+
+@pytest.mark.parametrize(
+    ("count", "named"),
+    [(1, "follower 1"), (20, "followers 1, ..., 20"), (21, "followers 1, ..., 20 and 1 more")],
+)
+def test_band_unreachable_followers_are_described_up_to_twenty(count, named):
+    listed = named.replace("1, ..., 20", ", ".join(str(i) for i in range(1, 21)))
+    assert describe_unreachable(list(range(1, count + 1))) == (
+        f"{listed}: cannot be reached from the leader through 'is in the band of' links, so may "
+        "never select a target (the connectivity theorem does not apply)"
+    )
+
+
+def test_a_placement_far_from_the_origin_is_judged_as_near_it():
+    # 2^-23 m beyond rho'' = 4 m is one rounding step of a coordinate near 1e9 m: judged
+    # relative to the leader the follower is in its band, as it is at the origin
+    for leader in (0.0, 1e9):
+        positions = [(leader, 0.0, 0.0), (leader + 4.0 + 2.0**-23, 0.0, 0.0)]
+        assert positions[1][0] - positions[0][0] > 4.0
+        assert problems([WIDE], positions) == []
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_the_nearest_agent_is_named_and_the_lowest_number_on_ties(side):
+    # followers 2 and 3 both 3 m from follower 1 (inside rho'' = 4 m), the leader 5 m from it;
+    # either way round, so that the grid meets either of them first
+    positions = [(0, 0, 0), (5, 0, 0), (5, 3 * side, 0), (5, -3 * side, 0)]
+    found = problems([WIDE] * 3, positions)
+    assert found[0] == "follower 1: follower 2 is within its inner_radius (3 m <= 4 m)"
+    assert found[1] == "follower 2: follower 1 is within its inner_radius (3 m <= 4 m)"
+    assert found[2] == "follower 3: follower 1 is within its inner_radius (3 m <= 4 m)"
+
+
+def test_a_tie_between_the_leader_and_a_follower_names_the_leader():
+    # follower 3 is 3 m from both the leader and follower 1 (every coordinate an integer, so
+    # the distances are exact): the lower number, the leader, is named
+    positions = [(0, 0, 0), (1, -1, 2), (-2, -2, -3), (-2, -1, 2), (-1, 2, 2)]
+    found = problems([WIDE] * 4, positions)
+    assert "follower 3: the leader is within its inner_radius (3 m <= 4 m)" in found
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_generated_placements_around_a_leader_away_from_the_origin_keep_assumption_1(seed):
+    followers = [WIDE, NARROW, follower(6.0, 5.0, 3.0, 1.5)] * 20
+    positions = generate_placement(followers, leader_position=(31.0, -17.0, 4.5), seed=seed)
+    assert problems(followers, positions) == []

@@ -13,14 +13,17 @@ from helpers import TABLE_1, table_1_row
 from swarmnav.method.parameters import (
     A_IN,
     A_OUT,
+    BAND_GAIN,
     N_COLUMNS,
     PARAMETER_NAMES,
     Follower,
     leader_speed_bound,
     parameter_table,
+    table_accel_sup,
 )
 from swarmnav.method.parameters import L as L_COL
 from swarmnav.method.parameters import V as V_COL
+from swarmnav.method.theorems import inner_accel_sup
 from swarmnav.util.errors import ParameterError
 
 # sqrt(5) (2 + sqrt(3)) = 2.2360680 * 3.7320508 = 8.3451193
@@ -236,6 +239,46 @@ def test_valid_follower_is_accepted_and_converted_to_float() -> None:
 )
 def test_rule_rejected(field: str, changes: dict[str, float]) -> None:
     assert_rejected(field, **changes)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("max_speed", 0.0), ("max_speed", -0.1), ("max_accel", 0.0), ("max_accel", -2.0)],
+)
+def test_a_speed_or_acceleration_not_above_0_is_refused_for_that(field: str, value: float) -> None:
+    # not for the gains it would break further down (V = 0 underflows)
+    with pytest.raises(ParameterError) as info:
+        follower(**{field: value})
+    assert str(info.value) == f"{field}: must be > 0 (got {value:g})"
+
+
+def test_a_follower_cannot_be_changed_after_it_was_checked() -> None:
+    f = follower()
+    with pytest.raises(AttributeError):
+        f.max_speed = -1.0  # type: ignore[misc]
+    assert f.max_speed == VALID["max_speed"]
+
+
+def test_the_tables_theorem_4_supremum_is_each_followers() -> None:
+    followers = table_1_followers()
+    sup = table_accel_sup(parameter_table(followers))
+    assert sup.shape == (len(followers),)
+    for i, f in enumerate(followers):
+        alone = inner_accel_sup(
+            np.array([f.gains.V]), np.array([f.max_accel]), np.array([f.inner_radius]),
+            np.array([f.min_radius]),
+        )  # fmt: skip
+        assert sup[i] == pytest.approx(alone[0], rel=1e-15)
+
+
+def test_a_band_narrower_than_the_smallest_normal_number_is_fine_while_its_gain_is() -> None:
+    # rho' - rho'' = 1e-310 (subnormal) at radii near 1e-300: l = 1.1e-10, and the band gain
+    # 2 l / (rho' - rho'') = 2.2e300 is a normal number, as is every other gain
+    f = Follower(3e-300, 2e-300 + 1e-310, 2e-300, 1e-300, 1.0, 1.0, 0.5, 1.0)
+    assert f.outer_radius - f.inner_radius < np.finfo(float).tiny
+    band_gain = parameter_table([f])[1, BAND_GAIN]
+    assert band_gain == pytest.approx(2.0 * f.gains.l / (f.outer_radius - f.inner_radius))
+    assert np.finfo(float).tiny < band_gain < np.finfo(float).max
 
 
 def test_boundaries_of_k_and_sigma_accepted() -> None:

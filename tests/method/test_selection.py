@@ -85,6 +85,16 @@ def test_on_the_sphere_at_an_end() -> None:
     assert both_tau((10, 0, 0), (7, 0, 0), 7.0) == math.inf
     assert both_tau((7, 0, 0), (4, 0, 0), 7.0) == 0.0
     assert both_tau((4, 0, 0), (7, 0, 0), 7.0) == 1.0
+    # from the sphere outward: it never was inside, so nothing is crossed
+    assert both_tau((7, 0, 0), (10, 0, 0), 7.0) == math.inf
+    assert both_tau((0, 7, 0), (1, 8, 0), 7.0) == math.inf
+
+
+def test_a_short_chord_through_the_sphere_counts_at_its_entry() -> None:
+    # a step of 0.4 m (qb = 2 d0 . delta = -0.16, between -1 and 0) dipping 0.005 m into the
+    # sphere of 3 m: it enters at x = -sqrt(9 - 2.995^2), a fraction (0.2 + x) / 0.4 of the step
+    tau = both_tau((-0.2, 2.995, 0.0), (0.2, 2.995, 0.0), 3.0)
+    assert tau == pytest.approx((0.2 - math.sqrt(9.0 - 2.995**2)) / 0.4, abs=1e-12)
 
 
 def test_crossing_fractions_vectorised_rows_and_radii() -> None:

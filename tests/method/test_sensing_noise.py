@@ -3,6 +3,8 @@ each draw a function of (seed, tick, follower, agent) alone."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy import stats
@@ -79,3 +81,12 @@ def test_a_quiet_draw_is_smaller_than_its_size_and_most_draws_are_quiet_at_four_
             assert not quiet or np.sqrt(x * x + y * y + z * z) < size
             quiet_count += quiet and size == 0.04
     assert quiet_count > 0.95 * 3000  # a bound that is not needlessly loose
+
+
+@pytest.mark.parametrize("draw", [(0, 0, 0, 0), (7, 12345, 3, 9), (2**31, 1, 2, 1)])
+def test_each_gaussian_is_box_muller_of_its_two_uniforms(draw):
+    # component c takes the uniforms of streams 2c and 2c + 1
+    for c in range(3):
+        u1, u2 = uniform(*draw, 2 * c), uniform(*draw, 2 * c + 1)
+        expected = math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+        assert gaussian(*draw, c) == pytest.approx(expected, rel=1e-15, abs=1e-300)
