@@ -16,7 +16,7 @@ export PATH="$BIN:$PATH" NUMBA_DISABLE_JIT=1
 
 copy() {  # a scratch copy: sources to mutate, tests, and the untouched sources beside them
     rm -rf "$1" && mkdir -p "$1/pristine"
-    cp -r "$ROOT/src" "$ROOT/tests" "$ROOT/mutation" "$ROOT/pyproject.toml" "$1/"
+    cp -r "$ROOT/src" "$ROOT/tests" "$ROOT/examples" "$ROOT/mutation" "$ROOT/pyproject.toml" "$1/"
     cp -r "$ROOT/src" "$1/pristine/"
 }
 
