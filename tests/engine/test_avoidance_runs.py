@@ -121,7 +121,7 @@ def _dense_swarm(tables: dict) -> dict:
 def test_monitoring_the_agents_near_movers_sees_what_monitoring_every_agent_sees(
     monkeypatch, tables
 ):
-    """The separation monitors look only at the agents near a mover, on a grid kept while
+    """The separation monitors look only at what the movers changed, on a grid kept while
     the agents move less than its slack; the exhaustive loop rebuilds the grid and monitors
     every agent at every step. Both report the same, bit for bit, serial and threaded."""
     from swarmnav.engine import robot_loop
@@ -150,7 +150,7 @@ def test_monitoring_the_agents_near_movers_sees_what_monitoring_every_agent_sees
 def test_a_resting_follower_the_leader_runs_into_is_in_contact_too(monkeypatch):
     """The leader (not filtered) drives within D of a follower at rest, which does not move:
     both are in contact, once each (two contacts), whether the monitors look at the agents
-    near a mover or at every agent."""
+    at what the movers changed or at every agent."""
     from swarmnav.engine import robot_loop
 
     data = changed(small_scenario(), ("followers", 2, "position"), [2.2, 0.0, 0.0])

@@ -81,9 +81,9 @@ NOISE_REACH = 14.0
 (8 per component, times sqrt(3))."""
 AVOID_SHORTCUTS = True
 """Whether, with ``[avoidance]``, the agents' grid is kept while no agent has moved more than
-its slack since it was built, and the separation monitors look at the agents near a mover
-only. Without them (:data:`advance_exhaustive`) the grid is built and every agent
-monitored at every step."""
+its slack since it was built, and the separation monitors look only at what the last step's
+movers changed (:func:`.avoidance.separation_moved`). Without them
+(:data:`advance_exhaustive`) the grid is built and every agent monitored at every step."""
 GRID_SLACK = 1.5
 """With ``[avoidance]``, the agents' grid is built with cells this many times what the
 queries of the step need, and kept until the agents have moved the difference."""
@@ -808,10 +808,10 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     g_item_cells = np.zeros((0, 3), dtype=np.int64)
     cells = (g_starts, g_items, g_mask, 1.0, 0.0, g_item_cells)
     n_avoid = n_agents if avoid_on else 0
-    watch_scratch = (np.zeros(n_avoid, dtype=np.bool_), np.empty(n_avoid, dtype=np.int64))
+    monitor_scratch = (np.zeros(n_avoid, dtype=np.bool_), np.empty(n_avoid, dtype=np.int64))
     touch_count = np.zeros(n_avoid, dtype=np.int64)
     last_pos = pos[:n_avoid].copy()
-    built_cell, travel, step_move, watch_all, moving_stale = 0.0, 0.0, 0.0, True, True
+    built_cell, travel, step_move, monitor_all, moving_stale = 0.0, 0.0, 0.0, True, True
     for s in range(step_begin, step_end):
         t = s * dt
         moved = movers
@@ -826,7 +826,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             movers = _movers(target, exists, halted)
             in_graph = exists[1:].sum()
             members = existing_agents(exists)
-            built_cell, watch_all = 0.0, True
+            built_cell, monitor_all = 0.0, True
         if avoid_on:  # what any follower may sense within the filter's reach is this near
             sensed_reach = min(rho_max, avoid_params[REACH])
             avoid_cell = max(
@@ -869,17 +869,17 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         new_pos[0, 0] = pos[0, 0] + dt * lx
         new_pos[0, 1] = pos[0, 1] + dt * ly
         new_pos[0, 2] = pos[0, 2] + dt * lz
-        if avoid_on and (watch_all or not AVOID_SHORTCUTS):
+        if avoid_on and (monitor_all or not AVOID_SHORTCUTS):
             separation(
                 table, pos, exists, target, t, cells, avoid_params, obstacles, follower_mon,
                 flags, run_mon, obstacle_mon, touch_count, movers,
             )  # fmt: skip
-            watch_all = False
+            monitor_all = False
         elif avoid_on:
             separation_moved(
                 table, pos, last_pos, exists, target, t, cells, avoid_params, obstacles,
                 follower_mon, flags, run_mon, obstacle_mon, touch_count, moved, movers,
-                avoid_params[DISTANCE_AT] + 2.0 * step_move, watch_scratch,
+                avoid_params[DISTANCE_AT] + 2.0 * step_move, monitor_scratch,
             )  # fmt: skip
         loose = move(
             table, model, lag, pos, new_pos, vel, acc, cmd, exists, halted,
