@@ -101,7 +101,7 @@ def _filtered(shape: str, height: float) -> tuple[tuple[float, float, float], bo
     obstacles = obstacle_row(Obstacle(shape, SHAPES[shape]))[None]
     vx, vy, vz, active = robot_loop.filter_follower(
         table, sensing, pos[None], 0, 0, 1, 0.01, 1, 0.0, 0.0, -0.5, pos, exists,
-        np.zeros(2, dtype=np.bool_), cells, params, obstacles, rows,
+        np.zeros(2, dtype=np.bool_), cells, params, obstacles, rows, True,
     )  # fmt: skip
     return (vx, vy, vz), active
 

@@ -36,10 +36,13 @@ from ..method.parameters import MIN, RHO
 from ..method.selection_compiled import NO_TARGET
 from ..method.sensing_noise import noisy
 from ..util import grid
-from .loop import compiled_variant
+from .loop import GAP_SAFETY, compiled_variant
 
 detects = None
-"""The engine's detection rule, bound where :func:`filter_follower` is compiled."""
+"""The engine's detection rule, bound where :func:`_agent_rows` is compiled."""
+agent_rows = None
+"""The constraints of the sensed agents (:func:`_agent_rows`), bound where
+:func:`filter_follower` is compiled."""
 
 FOLLOWER_COLUMNS = (
     "filter_active_time",
@@ -111,20 +114,10 @@ def _sensed_velocity(sensing, hist, s, tick, tick_steps, dt, i, j, ox, oy, oz):
 
 
 @njit(cache=True, inline="always")
-def _bucket_of(cells, cx, cy, cz, q):
-    """The ``q``-th of the 27 cells around cell ``(cx, cy, cz)`` and its bucket's items
-    ``items[begin:end]`` (those of other cells sharing the bucket among them)."""
-    starts, mask = cells[0], cells[2]
+def _neighbour_bucket(cx, cy, cz, q, mask):
+    """The ``q``-th of the 27 cells around cell ``(cx, cy, cz)`` and its bucket."""
     nx, ny, nz = grid.neighbour_cell(cx, cy, cz, q)
-    b = grid.bucket(nx, ny, nz, mask)
-    return nx, ny, nz, starts[b], starts[b + 1]
-
-
-@njit(cache=True, inline="always")
-def _in_cell(cells, k, nx, ny, nz):
-    """Whether item ``k`` of the grid was hashed in cell ``(nx, ny, nz)``."""
-    item_cells = cells[5]
-    return item_cells[k, 0] == nx and item_cells[k, 1] == ny and item_cells[k, 2] == nz
+    return nx, ny, nz, grid.bucket(nx, ny, nz, mask)
 
 
 @njit(cache=True, inline="always")
@@ -132,22 +125,25 @@ def _within(pos, exists, cells, i, radius):
     """The existing agents other than ``i`` within ``radius`` (m) of it, in index order.
     ``cells`` is ``(starts, items, mask, inv_cell, reach, item_cells)``, a grid
     (:func:`swarmnav.util.grid.build_keyed`) whose 27 cells around ``i`` hold every agent
-    within ``radius``."""
-    items, inv_cell = cells[1], cells[3]
+    within ``radius``; an item counts in the cell it was hashed in, ``item_cells[k]``, not
+    in the other cells sharing its bucket."""
+    starts, items, mask, inv_cell, _, item_cells = cells
     px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
     cx, cy, cz = grid.cell_of(px, py, pz, inv_cell)
     size = 0
     for q in range(27):
-        _, _, _, begin, end = _bucket_of(cells, cx, cy, cz, q)
-        size += end - begin
+        _, _, _, b = _neighbour_bucket(cx, cy, cz, q, mask)
+        size += starts[b + 1] - starts[b]
     out = np.empty(size, dtype=np.int64)
     radius2 = radius * radius
     count = 0
     for q in range(27):
-        nx, ny, nz, begin, end = _bucket_of(cells, cx, cy, cz, q)
-        for k in range(begin, end):
+        nx, ny, nz, b = _neighbour_bucket(cx, cy, cz, q, mask)
+        for k in range(starts[b], starts[b + 1]):
             j = items[k]
-            if j == i or not exists[j] or not _in_cell(cells, k, nx, ny, nz):
+            if item_cells[k, 0] != nx or item_cells[k, 1] != ny or item_cells[k, 2] != nz:
+                continue
+            if j == i or not exists[j]:
                 continue
             if (pos[j, 0] - px) ** 2 + (pos[j, 1] - py) ** 2 + (pos[j, 2] - pz) ** 2 <= radius2:
                 out[count] = j
@@ -157,16 +153,36 @@ def _within(pos, exists, cells, i, radius):
 
 def filter_follower(
     table, sensing, hist, s, tick, tick_steps, dt, i, ux, uy, uz, pos, exists, moving,
-    cells, params, obstacles, rows,
+    cells, params, obstacles, rows, sense_agents,
 ):  # fmt: skip
     """Follower ``i``'s command ``u`` (m/s) filtered at tick ``tick`` (step ``s``): returns
     ``(vx, vy, vz, active)``. ``detects`` is the engine's detection rule (bound by
     :mod:`.robot_loop`, which compiles this with its kernels); ``cells`` the grid of the
     step ``(starts, items, mask, inv_cell, reach)``, whose 27 cells around a follower hold
     every agent within ``reach`` (m) of it, and no agent farther than ``reach`` now can be
-    sensed within the filter's reach; ``moving`` marks the followers that were moving at the
-    tick's start (they take their half). Sensed agents are taken in index order, so the
-    command does not depend on the grid."""
+    sensed within the filter's reach; the grid is searched only when ``sense_agents`` (the
+    caller knows no agent lies within ``reach`` otherwise). ``moving`` marks the followers
+    that were moving at the tick's start (they take their half). Sensed agents are taken in
+    index order, so the command does not depend on the grid."""
+    count = 0
+    if sense_agents:
+        count = agent_rows(
+            table, sensing, hist, s, tick, tick_steps, dt, i, pos, exists, moving, cells,
+            params, rows,
+        )  # fmt: skip
+    count = add_obstacle_constraints(
+        rows, count, obstacles, pos[i, 0], pos[i, 1], pos[i, 2], table[i, RHO],
+        params[REACH], params[DISTANCE], params[GAMMA],
+    )  # fmt: skip
+    return safe_command(ux, uy, uz, rows, count, params[SPEED])
+
+
+def _agent_rows(
+    table, sensing, hist, s, tick, tick_steps, dt, i, pos, exists, moving, cells, params, rows
+):  # fmt: skip
+    """The constraints of the agents follower ``i`` senses within the filter's reach at tick
+    ``tick`` into ``rows`` (:func:`filter_follower`); returns how many. Compiled, like
+    :func:`filter_follower`, where :data:`detects` is bound."""
     distance, gamma, reach = params[DISTANCE], params[GAMMA], params[REACH]
     count = 0
     ox, oy, oz = _own_velocity(hist, s, tick_steps, dt, i)
@@ -184,26 +200,25 @@ def filter_follower(
             dx, dy, dz, r, distance, gamma, share, ox, oy, oz, vx, vy, vz
         )
         count = add_constraint(rows, count, ax, ay, az, bound)
-    count = add_obstacle_constraints(
-        rows, count, obstacles, pos[i, 0], pos[i, 1], pos[i, 2], table[i, RHO], reach,
-        distance, gamma,
-    )  # fmt: skip
-    return safe_command(ux, uy, uz, rows, count, params[SPEED])
+    return count
 
 
 @njit(cache=True, inline="always")
 def _scan(pos, exists, cells, i, radius, touch):
     """Agent ``i``'s distance (m) to the nearest other existing agent within ``radius`` of it
-    (inf if none) and how many lie closer than ``touch`` (m, at most ``radius``)."""
-    items, inv_cell = cells[1], cells[3]
+    (inf if none), how many lie closer than ``touch`` (m, at most ``radius``), and the
+    distance to the nearest other existing agent in the 27 cells around it (inf if none)."""
+    starts, items, mask, inv_cell, _, item_cells = cells
     radius2, touch2 = radius * radius, touch * touch
-    nearest, touching = math.inf, 0
+    nearest, touching, nearest_any2 = math.inf, 0, math.inf
     cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
     for q in range(27):
-        nx, ny, nz, begin, end = _bucket_of(cells, cx, cy, cz, q)
-        for k in range(begin, end):
+        nx, ny, nz, b = _neighbour_bucket(cx, cy, cz, q, mask)
+        for k in range(starts[b], starts[b + 1]):
             j = items[k]
-            if j != i and exists[j] and _in_cell(cells, k, nx, ny, nz):
+            if item_cells[k, 0] != nx or item_cells[k, 1] != ny or item_cells[k, 2] != nz:
+                continue
+            if j != i and exists[j]:
                 d2 = (
                     (pos[j, 0] - pos[i, 0]) ** 2
                     + (pos[j, 1] - pos[i, 1]) ** 2
@@ -212,7 +227,8 @@ def _scan(pos, exists, cells, i, radius, touch):
                 if d2 <= radius2:
                     nearest = min(nearest, math.sqrt(d2))
                 touching += d2 < touch2
-    return nearest, touching
+                nearest_any2 = min(nearest_any2, d2)
+    return nearest, touching, math.sqrt(nearest_any2)
 
 
 def _nearest(pos, exists, cells, radius, touch, follower_mon, touch_count):
@@ -222,19 +238,19 @@ def _nearest(pos, exists, cells, radius, touch, follower_mon, touch_count):
     for i in prange(pos.shape[0]):
         nearest, touching = math.inf, 0
         if exists[i]:
-            nearest, touching = _scan(pos, exists, cells, i, radius, touch)
+            nearest, touching, _ = _scan(pos, exists, cells, i, radius, touch)
         follower_mon[i, NEAREST], touch_count[i] = nearest, touching
 
 
 @njit(cache=True)
 def _nearest_other(pos, exists, cells, i, nearest):
     """The lowest-numbered agent at distance ``nearest`` from agent ``i`` (for the report)."""
-    items, inv_cell = cells[1], cells[3]
+    starts, items, mask, inv_cell = cells[0], cells[1], cells[2], cells[3]
     found = -1
     cx, cy, cz = grid.cell_of(pos[i, 0], pos[i, 1], pos[i, 2], inv_cell)
     for q in range(27):
-        _, _, _, begin, end = _bucket_of(cells, cx, cy, cz, q)
-        for k in range(begin, end):
+        _, _, _, b = _neighbour_bucket(cx, cy, cz, q, mask)
+        for k in range(starts[b], starts[b + 1]):
             j = items[k]
             d = math.sqrt(
                 (pos[j, 0] - pos[i, 0]) ** 2
@@ -256,7 +272,7 @@ def _first_contact(pos, exists, t, cells, params, obstacles, flags, run_mon):
         if not exists[i]:
             continue
         if flags[i, TOUCHING_AGENT]:
-            nearest, _ = _scan(pos, exists, cells, i, params[RADIUS], touch)
+            nearest, _, _ = _scan(pos, exists, cells, i, params[RADIUS], touch)
             run_mon[FIRST_TIME], run_mon[FIRST_AGENT] = t, i
             run_mon[FIRST_OTHER] = _nearest_other(pos, exists, cells, i, nearest)
             run_mon[FIRST_VALUE] = nearest
@@ -268,19 +284,6 @@ def _first_contact(pos, exists, t, cells, params, obstacles, flags, run_mon):
                     run_mon[FIRST_TIME], run_mon[FIRST_AGENT] = t, i
                     run_mon[FIRST_OTHER], run_mon[FIRST_VALUE] = -(k + 1), signed
                     return
-
-
-@njit(cache=True, inline="always")
-def _obstacles_of(pos, i, t, touch, obstacles, obstacle_mon):
-    """Agent ``i``'s least distances to the obstacles into ``obstacle_mon``; whether it is
-    inside D of one."""
-    inside = False
-    for k in range(obstacles.shape[0]):
-        signed, _, _, _ = obstacle_distance(obstacles[k], pos[i, 0], pos[i, 1], pos[i, 2])
-        if signed < obstacle_mon[k, 0]:
-            obstacle_mon[k, 0], obstacle_mon[k, 1] = signed, t
-        inside = inside or signed < touch
-    return inside
 
 
 @njit(cache=True, inline="always")
@@ -308,23 +311,30 @@ def _separation(
     ``[rho''', rho]``."""
     touch = params[DISTANCE] * (1.0 - VIOLATION_TOLERANCE)
     nearest_all(pos, exists, cells, params[RADIUS], touch, follower_mon, touch_count)
-    began = False
     for i in range(pos.shape[0]):
-        if exists[i]:
-            nearest = follower_mon[i, NEAREST]
-            if nearest < run_mon[MIN_PAIR]:
-                run_mon[MIN_PAIR], run_mon[MIN_PAIR_TIME] = nearest, t
-            inside = _obstacles_of(pos, i, t, touch, obstacles, obstacle_mon)
-            began |= _contact_flags(i, touch_count[i] > 0, inside, flags, run_mon)
+        if exists[i] and follower_mon[i, NEAREST] < run_mon[MIN_PAIR]:
+            run_mon[MIN_PAIR], run_mon[MIN_PAIR_TIME] = follower_mon[i, NEAREST], t
+    everyone = np.arange(pos.shape[0])
+    began = _contacts_of(pos, exists, t, touch, obstacles, obstacle_mon, touch_count, everyone,
+                         flags, run_mon)  # fmt: skip
     if began and run_mon[FIRST_TIME] == math.inf:
         _first_contact(pos, exists, t, cells, params, obstacles, flags, run_mon)
     _bands(table, pos, exists, target, t, movers, follower_mon, flags)
 
 
+@njit(cache=True, inline="always")
+def clear_of(clear, clear_at, closing):
+    """A lower bound (m) on an agent's distance now to every other agent, from the arrays
+    ``clearance = (clear, clear_at, closing)``: ``clear`` the bound found at its last scan
+    (m; -inf before any), ``clear_at`` the value ``closing`` had then, and ``closing`` twice
+    the sum over the steps of each step's largest move (m), the most any pair can close."""
+    return clear - (closing - clear_at)
+
+
 @njit(cache=True)
 def separation_moved(
     table, pos, last_pos, exists, target, t, cells, params, obstacles, follower_mon, flags,
-    run_mon, obstacle_mon, touch_count, moved, movers, radius, scratch,
+    run_mon, obstacle_mon, touch_count, moved, movers, radius, scratch, clearance, coverage,
 ):  # fmt: skip
     """The monitors of step ``t`` (s) of :func:`_separation`, looking only at what changed:
     the agents that ``moved`` since the last step (from ``last_pos`` to ``pos``; every other
@@ -333,23 +343,101 @@ def separation_moved(
     (m: at least D plus twice the step's largest move) that comes into or out of contact,
     which updates ``touch_count`` of both. A pair of agents that did not move adds nothing
     new. ``scratch`` is ``(is_moved, changed)``: a flag per agent, all False (left so), and
-    an index array of one entry per agent."""
+    an index array of one entry per agent.
+
+    A mover whose ``clearance`` (:func:`clear_of`) exceeds both radii has no agent within
+    them, and is not searched; one that is searched gets its clearance anew: its nearest
+    agent in the 27 cells, or ``coverage`` (m: no agent beyond the cells is nearer) if
+    nearer."""
     is_moved, changed = scratch
+    clear, clear_at, closing = clearance
     touch = params[DISTANCE] * (1.0 - VIOLATION_TOLERANCE)
-    touch2 = touch * touch
-    for m in range(len(moved)):
-        is_moved[moved[m]] = exists[moved[m]]
-    count = 0
+    beyond = max(params[RADIUS], radius) + GAP_SAFETY
+    pending = 0  # movers with an agent within radius, listed at the start of changed
     for m in range(len(moved)):
         i = moved[m]
         if not exists[i]:
             continue
-        nearest, _ = _scan(pos, exists, cells, i, params[RADIUS], touch)
+        if clear_of(clear[i], clear_at[i], closing[0]) > beyond:
+            follower_mon[i, NEAREST] = math.inf
+            continue
+        nearest, _, nearest_any = _scan(pos, exists, cells, i, params[RADIUS], touch)
+        clear[i], clear_at[i] = min(nearest_any, coverage) - GAP_SAFETY, closing[0]
         if nearest < run_mon[MIN_PAIR]:
             run_mon[MIN_PAIR], run_mon[MIN_PAIR_TIME] = nearest, t
         follower_mon[i, NEAREST] = nearest
-        if nearest > radius and radius <= params[RADIUS]:
-            continue  # no pair of it was or is closer than D: none is within radius now
+        if nearest <= radius or radius > params[RADIUS]:
+            changed[pending] = i
+            pending += 1
+        # else no pair of it was or is closer than D: none is within radius now
+    count = 0
+    if pending > 0:
+        count = _pair_changes(pos, last_pos, exists, cells, touch, touch_count, moved, radius,
+                              scratch, pending)  # fmt: skip
+    began = _contacts_of(pos, exists, t, touch, obstacles, obstacle_mon, touch_count, moved,
+                         flags, run_mon)  # fmt: skip
+    for k in range(count):
+        j = changed[k]
+        if not is_moved[j]:
+            began |= _contact_flags(j, touch_count[j] > 0, flags[j, TOUCHING_OBSTACLE], flags,
+                                    run_mon)  # fmt: skip
+    if pending > 0:
+        for m in range(len(moved)):
+            is_moved[moved[m]] = False
+    if began and run_mon[FIRST_TIME] == math.inf:
+        _first_contact(pos, exists, t, cells, params, obstacles, flags, run_mon)
+    _bands(table, pos, exists, target, t, movers, follower_mon, flags)
+
+
+@njit(cache=True)
+def _contacts_of(
+    pos, exists, t, touch, obstacles, obstacle_mon, touch_count, moved, flags, run_mon
+):  # fmt: skip
+    """For each existing agent of ``moved``: its least distances to the obstacles into
+    ``obstacle_mon``, and its contacts with agents (``touch_count``) and obstacles (closer
+    than ``touch``, m) into ``flags``, counting those that begin (:func:`_contact_flags`,
+    written out here: a helper taking the arrays would count references at every agent);
+    returns whether one did."""
+    began = False
+    for m in range(len(moved)):
+        i = moved[m]
+        if not exists[i]:
+            continue
+        inside = False
+        for k in range(obstacles.shape[0]):
+            signed, _, _, _ = obstacle_distance(obstacles[k], pos[i, 0], pos[i, 1], pos[i, 2])
+            if signed < obstacle_mon[k, 0]:
+                obstacle_mon[k, 0], obstacle_mon[k, 1] = signed, t
+            inside = inside or signed < touch
+        agent = touch_count[i] > 0
+        began_agent = agent and not flags[i, TOUCHING_AGENT]
+        began_obstacle = inside and not flags[i, TOUCHING_OBSTACLE]
+        if began_agent:
+            run_mon[AGENT_CONTACTS] += 1
+        if began_obstacle:
+            run_mon[OBSTACLE_CONTACTS] += 1
+        flags[i, TOUCHING_AGENT], flags[i, TOUCHING_OBSTACLE] = agent, inside
+        began = began or began_agent or began_obstacle
+    return began
+
+
+@njit(cache=True, inline="always")
+def _pair_changes(
+    pos, last_pos, exists, cells, touch, touch_count, moved, radius, scratch, pending
+):  # fmt: skip
+    """The pairs of the first ``pending`` agents of ``scratch[1]`` (movers with an agent
+    within ``radius``) that came into or out of contact (closer than ``touch``, m) between
+    ``last_pos`` and ``pos``, into ``touch_count`` of both; returns how many such pairs,
+    their agent at rest (or moved and numbered after the mover) listed at the start of
+    ``scratch[1]``. Flags the agents of ``moved`` in ``scratch[0]``."""
+    is_moved, changed = scratch
+    touch2 = touch * touch
+    for m in range(len(moved)):
+        is_moved[moved[m]] = exists[moved[m]]
+    listed = changed[:pending].copy()
+    count = 0
+    for p in range(pending):
+        i = listed[p]
         for j in _within(pos, exists, cells, i, radius):
             if is_moved[j] and j < i:
                 continue  # the pair is counted from j
@@ -369,53 +457,38 @@ def separation_moved(
                 touch_count[j] += step
                 changed[count] = j
                 count += 1
-    began = False
-    for m in range(len(moved)):
-        i = moved[m]
-        if exists[i]:
-            inside = _obstacles_of(pos, i, t, touch, obstacles, obstacle_mon)
-            began |= _contact_flags(i, touch_count[i] > 0, inside, flags, run_mon)
-    for k in range(count):
-        j = changed[k]
-        if not is_moved[j]:
-            began |= _contact_flags(j, touch_count[j] > 0, flags[j, TOUCHING_OBSTACLE], flags,
-                                    run_mon)  # fmt: skip
-    for m in range(len(moved)):
-        is_moved[moved[m]] = False
-    if began and run_mon[FIRST_TIME] == math.inf:
-        _first_contact(pos, exists, t, cells, params, obstacles, flags, run_mon)
-    _bands(table, pos, exists, target, t, movers, follower_mon, flags)
+    return count
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _bands(table, pos, exists, target, t, movers, follower_mon, flags):
-    """:func:`_band` for the existing followers of ``movers``."""
+    """How far (m) each existing follower of ``movers`` is out of its band while its filter
+    holds it there: from a step it is out with its filter active at the last tick or the one
+    before (a command filtered at one tick moves it out by the next) until it is back in."""
     for m in range(len(movers)):
-        if movers[m] > 0 and exists[movers[m]]:
-            _band(table, pos, exists, target, t, movers[m], follower_mon, flags)
-
-
-@njit(cache=True, inline="always")
-def _band(table, pos, exists, target, t, i, follower_mon, flags):
-    """How far (m) follower ``i`` is out of its band while its filter holds it there: from
-    a step it is out with its filter active at the last tick or the one before (a command
-    filtered at one tick moves it out by the next) until it is back in."""
-    j = target[i]
-    if j == NO_TARGET or not exists[j]:
-        return
-    r = math.sqrt(
-        (pos[j, 0] - pos[i, 0]) ** 2 + (pos[j, 1] - pos[i, 1]) ** 2 + (pos[j, 2] - pos[i, 2]) ** 2
-    )
-    out = max(r - table[i, RHO] * LIMIT, table[i, MIN] * (1.0 - VIOLATION_TOLERANCE) - r)
-    if out <= 0.0:
-        flags[i, OVERRIDING] = False
-        return
-    if (flags[i, ACTIVE] or flags[i, WAS_ACTIVE]) and not flags[i, OVERRIDING]:
-        flags[i, OVERRIDING] = True
-        follower_mon[i, BAND_LEFT_TIME] = min(follower_mon[i, BAND_LEFT_TIME], t)
-    if flags[i, OVERRIDING]:
-        excess = max(r - table[i, RHO], table[i, MIN] - r)
-        follower_mon[i, BAND_LEFT] = max(follower_mon[i, BAND_LEFT], excess)
+        i = movers[m]
+        if i == 0 or not exists[i]:
+            continue
+        j = target[i]
+        if j == NO_TARGET or not exists[j]:
+            continue
+        if not (flags[i, ACTIVE] or flags[i, WAS_ACTIVE] or flags[i, OVERRIDING]):
+            continue  # neither held out nor able to be: nothing below would change
+        r = math.sqrt(
+            (pos[j, 0] - pos[i, 0]) ** 2
+            + (pos[j, 1] - pos[i, 1]) ** 2
+            + (pos[j, 2] - pos[i, 2]) ** 2
+        )
+        out = max(r - table[i, RHO] * LIMIT, table[i, MIN] * (1.0 - VIOLATION_TOLERANCE) - r)
+        if out <= 0.0:
+            flags[i, OVERRIDING] = False
+            continue
+        if (flags[i, ACTIVE] or flags[i, WAS_ACTIVE]) and not flags[i, OVERRIDING]:
+            flags[i, OVERRIDING] = True
+            follower_mon[i, BAND_LEFT_TIME] = min(follower_mon[i, BAND_LEFT_TIME], t)
+        if flags[i, OVERRIDING]:
+            excess = max(r - table[i, RHO], table[i, MIN] - r)
+            follower_mon[i, BAND_LEFT] = max(follower_mon[i, BAND_LEFT], excess)
 
 
 @njit(cache=True)

@@ -93,7 +93,8 @@ def _select_resting(table, sensing, hist, k, pos, target, best, budget):
     no sensed displacement of ``j`` can cross one. ``budget`` is ``(path, drift, mark, gap,
     least delay, most delay)`` (:func:`_add_paths`; ``mark`` is ``(path, drift)`` arrays at
     the oldest delayed tick the last offer saw)."""
-    chosen, chosen_tau, _ = best
+    chosen, chosen_tau, _, _, offered = best
+    offered[0] = 0
     path, drift, mark, gap, least_delay, most_delay = budget
     mark_path, mark_drift = mark
     ring = path.shape[0]
@@ -161,7 +162,8 @@ def _bank_tick(table, sensing, control, hist, k, pos, state, cmd, best, budget, 
     return tick_serial(
         table, sensing, control, hist, k, k * control[1], target, t_select, u_prime, halted,
         exists, last_d, last_own, lost_since, lost_time, cmd, max_cmd_speed2, max_cmd_accel2,
-        best[0], best[1], on, moving, cells, params, obstacles, rows, follower_mon, flags,
+        (best[0], best[1], np.arange(len(pos)), best[3], 0), on, moving, cells, params,
+        obstacles, rows, follower_mon, flags, _unknown_clearance(len(pos)),
     )  # fmt: skip
 
 
@@ -181,6 +183,13 @@ def _filter_cells(table, sensing, hist, pos, exists, params):
     inv_cell = 1.0 / cell
     starts, items, mask, item_cells = grid.build_keyed(pos, existing_agents(exists), inv_cell)
     return starts, items, mask, inv_cell, cell, item_cells
+
+
+@njit(cache=True)
+def _unknown_clearance(n_agents):
+    """No bound on any agent's distance to the others
+    (:func:`swarmnav.engine.avoidance.clear_of`): the filter searches the grid for all."""
+    return np.full(n_agents, -math.inf), np.zeros(n_agents), np.zeros(1)
 
 
 @njit(cache=True)
@@ -345,6 +354,8 @@ class FollowerBank:
             np.full(n_agents, NO_TARGET, dtype=np.int64),
             np.full(n_agents, np.inf),
             np.zeros(n_agents, dtype=np.uint64),
+            np.zeros(n_agents, dtype=np.int64),
+            np.zeros(1, dtype=np.int64),
         )
 
     @classmethod

@@ -32,6 +32,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ..method.avoidance_compiled import safe_command
 from ..method.connectivity import (
     certificate_holds_moving,
     leader_semi_connected_tree,
@@ -60,12 +61,14 @@ from .avoidance import (
     RADIUS,
     REACH,
     WAS_ACTIVE,
+    clear_of,
     existing_agents,
     largest_step,
     moving_followers,
     separation_moved,
 )
 from .avoidance import DISTANCE as DISTANCE_AT
+from .avoidance import SPEED as SPEED_BOUND
 from .loop import GAP_SAFETY, compiled_variant, record_parallel, record_serial
 
 LIMIT2 = LIMIT * LIMIT
@@ -179,13 +182,27 @@ def _offer(seed, i, j, tau, chosen):
     """Offer agent ``j``, sensed crossing at ``tau``, to resting follower ``i``: the earliest
     crossing wins, crossings within :data:`TIE_TOLERANCE` of it are ranked by
     :func:`tie_key` (offering the same pair twice changes nothing). ``chosen`` is ``(agent,
-    fraction, key)`` arrays."""
-    best, best_tau, best_key = chosen
+    fraction, key, choosers, count)``: three arrays per follower, and the followers offered
+    an agent since the choices were last forgotten (:func:`forget_choices`), the first
+    ``count[0]`` of ``choosers``."""
+    best, best_tau, best_key, choosers, count = chosen
     if tau == math.inf or tau > best_tau[i] + TIE_TOLERANCE:
         return
     key = tie_key(seed, i, j)
     if tau < best_tau[i] - TIE_TOLERANCE or best[i] == NO_TARGET or key < best_key[i]:
+        if best[i] == NO_TARGET:
+            choosers[count[0]] = i
+            count[0] += 1
         best[i], best_tau[i], best_key[i] = j, min(tau, best_tau[i]), key
+
+
+@njit(cache=True)
+def forget_choices(chosen):
+    """No follower has been offered an agent (``chosen`` as for :func:`_offer`)."""
+    best, best_tau, _, choosers, count = chosen
+    for k in range(count[0]):
+        best[choosers[k]], best_tau[choosers[k]] = NO_TARGET, math.inf
+    count[0] = 0
 
 
 @njit(cache=True, inline="always")
@@ -226,13 +243,14 @@ def select_all(
     movers,
 ):
     """What every resting follower selects at tick ``tick`` (step ``s``): ``best`` is
-    ``(agent, crossing fraction of the tick interval, key)`` arrays, ``NO_TARGET`` where
-    nothing crossed.
+    ``(agent, crossing fraction of the tick interval, key, ...)`` (:func:`_offer`), agent
+    ``NO_TARGET`` where nothing crossed.
 
     Candidates are the moving agents (``movers``: :func:`_movers`) near the follower, tested
     from the movers' side as in :mod:`.loop`, and the agents at rest whose distance lies
     within reach of the noise of one of its spheres (``near``: rows of
-    :func:`near_spheres`); no other agent's sensed displacement can cross a sphere. ``near``
+    :func:`near_spheres`); no other agent's sensed displacement can cross a sphere. No
+    follower may have been offered an agent before (:func:`forget_choices`). ``near``
     also holds, per pair, ``quiet_tick`` (the last tick at which its noise was certainly too
     small to cross a sphere), ``sensed_tick`` and ``sensed`` (the last tick at which its
     displacement was drawn, and that displacement): a pair is drawn in full only when the
@@ -249,21 +267,19 @@ def select_all(
     of the mover at which each pair is due, and the path length at which every follower in
     the 27 cells (1 / ``inv_cell``, see :func:`sensing_cell`) is tested and the pairs
     renewed."""
-    chosen, chosen_tau, _ = best
     seed = sensing[3]
     path, pairs, least_delay, most_delay, floor, due_movers = budget
-    renew = pairs[3]
+    _, due, count, renew = pairs
     ring = path.shape[0]
-    for i in range(1, pos.shape[0]):
-        chosen[i], chosen_tau[i] = NO_TARGET, math.inf
     renewing = 0  # movers due for renewal, listed in due_movers
     for m in range(len(movers)):
         j = movers[m]
         now = path[max(0, s - least_delay) % ring, j]
         if SHORTCUTS and now < renew[j]:
-            oldest = path[max(0, s - most_delay) % ring, j]
-            _test_due_pairs(table, sensing, hist, s, tick_steps, tick, target, exists,
-                            halted, j, now, oldest, pairs, best)  # fmt: skip
+            if _first_due(due, count[j], j, now) < count[j]:
+                oldest = path[max(0, s - most_delay) % ring, j]
+                _test_due_pairs(table, sensing, hist, s, tick_steps, tick, target, exists,
+                                halted, j, now, oldest, pairs, best)  # fmt: skip
         else:
             due_movers[renewing] = j
             renewing += 1
@@ -276,7 +292,8 @@ def select_all(
                          grid_arrays, inv_cell, pairs, best)  # fmt: skip
     noise, dropout = sensing[0], sensing[2]
     near_starts, near_items, thresholds, quiet_tick, sensed_tick, sensed = near
-    for i in range(1, pos.shape[0]):
+    followers = pos.shape[0] if len(near_items) > 0 else 1  # else no pair lies near a sphere
+    for i in range(1, followers):
         if near_starts[i] == near_starts[i + 1] or target[i] != NO_TARGET or halted[i]:
             continue
         if not exists[i]:
@@ -311,6 +328,17 @@ def select_all(
             sensed_tick[k] = tick
             tau = _sensed_crossing(table, i, d0x, d0y, d0z, d1x, d1y, d1z)
             _offer(seed, i, j, tau, best)
+
+
+@njit(cache=True, inline="always")
+def _first_due(due, count, j, now):
+    """The first of the ``count`` pairs of mover ``j`` that is due at its path length
+    ``now`` (``count`` if none): the test of a pair costs the counting of references of
+    every array it takes, most movers have none due, and this takes one."""
+    for e in range(count):
+        if now >= due[j, e]:
+            return e
+    return count
 
 
 @njit(cache=True, inline="always")
@@ -468,6 +496,32 @@ def _resting_members(target, exists, halted):
 
 
 @njit(cache=True)
+def _with_selected(movers, chosen, target, moving):
+    """``movers`` (in index order) and, merged in, the followers offered an agent in
+    ``chosen`` (:func:`_offer`) that have a target now; they are marked in ``moving`` (when
+    it has an entry per agent)."""
+    choosers, count = chosen[3], chosen[4][0]
+    selected = np.empty(count, dtype=np.int64)
+    k = 0
+    for c in range(count):
+        i = choosers[c]
+        if target[i] != NO_TARGET:
+            selected[k] = i
+            k += 1
+            if i < len(moving):
+                moving[i] = True
+    selected = np.sort(selected[:k])
+    merged = np.empty(len(movers) + k, dtype=np.int64)
+    a = b = 0
+    for o in range(len(merged)):
+        if b == k or (a < len(movers) and movers[a] < selected[b]):
+            merged[o], a = movers[a], a + 1
+        else:
+            merged[o], b = selected[b], b + 1
+    return merged
+
+
+@njit(cache=True)
 def _movers(target, exists, halted):
     """The agents that may move: the leader, followers with a target, halted ones (their
     delayed positions still move for a while)."""
@@ -503,8 +557,7 @@ def _tick(
     cmd,
     max_cmd_speed2,
     max_cmd_accel2,
-    chosen,
-    chosen_tau,
+    acting,
     avoid_on,
     moving,
     cells,
@@ -513,11 +566,17 @@ def _tick(
     rows,
     follower_mon,
     flags,
+    clearance,
 ):
     """Control tick at step ``s``: selection, the law or the lost-target behaviour, the
     safety filter when ``avoid_on`` (:func:`swarmnav.engine.avoidance.filter_follower`, its
-    monitors into ``follower_mon`` and ``flags``), and the command monitors, for every
-    follower. ``sensing`` is ``(noise per agent, delay per agent
+    monitors into ``follower_mon`` and ``flags``; a follower whose ``clearance``,
+    :func:`swarmnav.engine.avoidance.clear_of`, exceeds the grid's reach senses no agent),
+    and the command monitors. ``acting`` is ``(chosen, chosen_tau, movers, choosers,
+    n_choosers)``: what each follower at rest chose (:func:`select_all`), and the followers
+    the tick looks at, those of ``movers`` (which may move) and the first ``n_choosers`` of
+    ``choosers`` (at rest, offered an agent); every other follower is at rest and stays,
+    its command 0. ``sensing`` is ``(noise per agent, delay per agent
     in steps, dropout, seed)``, ``control`` ``(tick_steps, dt, bound, lost_mode,
     lost_timeout)``. Arrays that are written come one by one, not in a tuple (see
     :func:`swarmnav.engine.loop._follower_step`). Returns how many selected a target."""
@@ -528,8 +587,13 @@ def _tick(
     inv_bound2 = 1.0 / (bound * bound)
     current = hist[s % h_len]
     selected = 0
-    for i in prange(1, hist.shape[1]):
-        if not exists[i] or halted[i]:
+    chosen, chosen_tau, movers, choosers, n_choosers = acting
+    clear, clear_at, closing = clearance
+    reach = cells[4] + GAP_SAFETY
+    n_movers = len(movers)
+    for m in prange(n_movers + n_choosers):
+        i = movers[m] if m < n_movers else choosers[m - n_movers]
+        if i == 0 or not exists[i] or halted[i]:
             continue
         if target[i] == NO_TARGET and (tick < 1 or chosen[i] == NO_TARGET):
             continue  # at rest, and stays: its command stays 0
@@ -558,10 +622,14 @@ def _tick(
                 vx, vy, vz, new_u_prime, _, _ = law_row(table, i, dx, dy, dz, u_prime[i])
                 u_prime[i] = new_u_prime
             if avoid_on:
-                wx, wy, wz, on = filter_follower(
-                    table, sensing, hist, s, tick, tick_steps, dt, i, vx, vy, vz, current,
-                    exists, moving, cells, avoid_params, obstacles, rows[i],
-                )  # fmt: skip
+                sense_agents = clear_of(clear[i], clear_at[i], closing[0]) <= reach
+                if sense_agents or len(obstacles) > 0:
+                    wx, wy, wz, on = filter_follower(
+                        table, sensing, hist, s, tick, tick_steps, dt, i, vx, vy, vz, current,
+                        exists, moving, cells, avoid_params, obstacles, rows[i], sense_agents,
+                    )  # fmt: skip
+                else:  # the filter with nothing sensed, without passing it a dozen arrays
+                    wx, wy, wz, on = safe_command(vx, vy, vz, rows[i], 0, avoid_params[SPEED_BOUND])
                 flags[i, WAS_ACTIVE] = flags[i, ACTIVE]
                 flags[i, ACTIVE] = on
                 if on:
@@ -731,6 +799,15 @@ def _apply_faults(fault_step, fault_mode, s, exists, halted, vel):
 
 
 @njit(cache=True)
+def _keep(into, pos, movers):
+    """The positions ``pos`` of the agents of ``movers`` into ``into`` (every other agent is
+    at rest, or gone, and has the same position in both)."""
+    for m in range(len(movers)):
+        i = movers[m]
+        into[i, 0], into[i, 1], into[i, 2] = pos[i, 0], pos[i, 1], pos[i, 2]
+
+
+@njit(cache=True)
 def _fastest(vel, movers, fastest):
     """Raise ``fastest`` to the largest speed (m/s) of any agent in ``movers`` now (the others
     are at rest)."""
@@ -802,6 +879,8 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         np.full(n_agents, NO_TARGET, dtype=np.int64),
         np.full(n_agents, math.inf),
         np.zeros(n_agents, dtype=np.uint64),
+        np.zeros(n_agents, dtype=np.int64),
+        np.zeros(1, dtype=np.int64),
     )
     members = existing_agents(exists)
     g_starts, g_items, g_mask = grid.build(pos, members[:0], 1.0)
@@ -811,11 +890,12 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     monitor_scratch = (np.zeros(n_avoid, dtype=np.bool_), np.empty(n_avoid, dtype=np.int64))
     touch_count = np.zeros(n_avoid, dtype=np.int64)
     last_pos = pos[:n_avoid].copy()
+    clearance = (np.full(n_agents, -math.inf), np.zeros(n_agents), np.zeros(1))
     built_cell, travel, step_move, monitor_all, moving_stale = 0.0, 0.0, 0.0, True, True
     for s in range(step_begin, step_end):
         t = s * dt
         moved = movers
-        hist[s % h_len] = pos
+        _keep(hist[s % h_len], pos, movers)
         if resting > 0:
             _add_paths(hist, path, s, movers)
         if has_faults:
@@ -857,13 +937,13 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             selected = tick(
                 table, sensing, control, hist, s, t, target, t_select, u_prime, halted,
                 exists, last_d, last_own, lost_since, lost_time, cmd, max_cmd_speed2,
-                max_cmd_accel2, best[0], best[1], avoid_on, moving, cells, avoid_params,
-                obstacles, rows, follower_mon, flags,
+                max_cmd_accel2, (best[0], best[1], movers, best[3], best[4][0]), avoid_on,
+                moving, cells, avoid_params, obstacles, rows, follower_mon, flags, clearance,
             )  # fmt: skip
             if selected > 0:
                 resting -= selected
-                movers = _movers(target, exists, halted)
-                moving_stale = True
+                movers = _with_selected(movers, best, target, moving)
+            forget_choices(best)
         lx, ly, lz = leader_velocity(until, leader_vel, t)
         vel[0, 0], vel[0, 1], vel[0, 2] = lx, ly, lz
         new_pos[0, 0] = pos[0, 0] + dt * lx
@@ -879,7 +959,8 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             separation_moved(
                 table, pos, last_pos, exists, target, t, cells, avoid_params, obstacles,
                 follower_mon, flags, run_mon, obstacle_mon, touch_count, moved, movers,
-                avoid_params[DISTANCE_AT] + 2.0 * step_move, monitor_scratch,
+                avoid_params[DISTANCE_AT] + 2.0 * step_move, monitor_scratch, clearance,
+                built_cell - travel,
             )  # fmt: skip
         loose = move(
             table, model, lag, pos, new_pos, vel, acc, cmd, exists, halted,
@@ -890,6 +971,7 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         if avoid_on:
             step_move = largest_step(pos, new_pos, movers, last_pos)
             travel += step_move
+            clearance[2][0] += 2.0 * step_move
         if resting > 0 or avoid_on:  # selection and the filter's grid need it
             fastest[0] = _fastest(vel, movers, fastest[0])
         searched = loose > 0 and disconnected_at == math.inf
@@ -911,12 +993,17 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             )  # fmt: skip
             written += 1
         if s < total_steps:
-            pos[:] = new_pos
+            _keep(pos, new_pos, movers)
     return written, disconnected_at
 
 
 filter_follower = compiled_variant(
-    avoidance.filter_follower, parallel=False, inline="always", detects=_detects
+    avoidance.filter_follower,
+    parallel=False,
+    inline="always",
+    agent_rows=compiled_variant(
+        avoidance._agent_rows, parallel=False, inline="always", detects=_detects
+    ),
 )
 tick_serial = compiled_variant(_tick, parallel=False, inline="always")
 tick_parallel = compiled_variant(_tick, parallel=True)
