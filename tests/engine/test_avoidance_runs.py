@@ -65,6 +65,7 @@ def test_a_sphere_on_the_path_of_a_follower_is_not_entered_by_it():
     centre = ideal.positions[np.searchsorted(ideal.times, 20.0), who]
     data["avoidance"] = {"distance": 0.2}
     data["obstacles"] = [{"shape": "sphere", "center": centre.tolist(), "radius": 0.3}]
+    data["simulation"]["record_every"] = 1  # every step the monitors see
     assert np.linalg.norm(ideal.positions[:, 1:] - centre, axis=2)[0].min() > 1.0
     assert np.linalg.norm(ideal.positions[:, who] - centre, axis=1).min() == 0.0
     result = simulate(scenario_from_dict(data))
@@ -77,7 +78,12 @@ def test_a_sphere_on_the_path_of_a_follower_is_not_entered_by_it():
     broken = result.report["guarantees"]["collision_free"]
     assert not broken["held"] and broken["first_violation"]["agent"] == "leader"
     assert broken["first_violation"]["other"] == "obstacle 1"
-    assert run["min_obstacle_distance"][0]["distance"] <= frames.min()
+    least = run["min_obstacle_distance"][0]
+    assert least["distance"] == pytest.approx(frames.min(), rel=1e-12, abs=1e-12)
+    assert least["time"] == result.times[np.unravel_index(frames.argmin(), frames.shape)[0]]
+    # a contact begins each time an agent comes within D of it, counted from the frames
+    inside = frames < 0.2 * (1 - 1e-9)
+    assert run["obstacle_contacts"] == (inside[1:] & ~inside[:-1]).sum() + inside[0].sum() == 1
 
 
 def test_in_a_sparse_swarm_the_closest_pair_is_the_true_one():
