@@ -943,7 +943,8 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             if selected > 0:
                 resting -= selected
                 movers = _with_selected(movers, best, target, moving)
-            forget_choices(best)
+            if best[4][0] > 0:
+                forget_choices(best)
         lx, ly, lz = leader_velocity(until, leader_vel, t)
         vel[0, 0], vel[0, 1], vel[0, 2] = lx, ly, lz
         new_pos[0, 0] = pos[0, 0] + dt * lx
