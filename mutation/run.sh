@@ -29,6 +29,7 @@ if [ "${MUTATE_RESUME:-0}" != 1 ] || [ ! -f "$SESSION" ]; then
     rm -f "$SESSION"
     cosmic-ray init mutation/cosmic-ray.toml "$SESSION"
     cr-filter-operators "$SESSION" mutation/cosmic-ray.toml
+    python mutation/filter_flags.py "$SESSION"  # @njit(...)'s flags change no result
 fi
 cosmic-ray baseline mutation/cosmic-ray.toml
 

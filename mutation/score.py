@@ -1,33 +1,77 @@
 """The mutation score per module of a cosmic-ray session (``make mutate`` prints it).
 
-Usage: ``python mutation/score.py SESSION.sqlite [--survivors FILE]``. A mutant is killed when
-a test failed or it ran past the timeout; skipped mutants (operators left out in
-``mutation/cosmic-ray.toml``) do not count. ``--survivors`` writes each surviving mutant's
-diff to FILE.
+Usage: ``python mutation/score.py SESSION.sqlite [--survivors FILE] [--equivalent TOML]``.
+A mutant is killed when a test failed or it ran past the timeout. Skipped mutants do not
+count: the operators left out in ``mutation/cosmic-ray.toml``, and the compile flags of
+``@njit(...)`` lines (:func:`compile_flag`; ``mutation/filter_flags.py`` skips them before a
+run, and this applies the same rule to a session made before it). A survivor is judged
+equivalent when ``mutation/equivalent.toml`` lists it (by module and the stripped text of
+the diff's removed and added line, so an entry outlives line shifts) or its diff is empty
+(the mutated number prints as the original). Prints per module the killed, the mutants, the
+judged equivalent, killed/mutants and killed/(mutants - equivalent); ``--survivors`` writes
+the diff of each survivor not judged equivalent to FILE.
 """
 
 from __future__ import annotations
 
 import argparse
 import sqlite3
+import tomllib
 from collections import Counter
+from pathlib import Path
 
+ROOT = Path(__file__).resolve().parents[1]
 QUERY = """
 SELECT s.module_path, s.operator_name, s.start_pos_row, r.worker_outcome, r.test_outcome, r.diff
 FROM mutation_specs AS s LEFT JOIN work_results AS r ON s.job_id = r.job_id
 """
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("session")
-    parser.add_argument("--survivors", help="write the surviving mutants' diffs here")
-    args = parser.parse_args()
-    rows = sqlite3.connect(args.session).execute(QUERY).fetchall()
-    killed, total, pending = Counter(), Counter(), Counter()
+def compile_flag(line: str) -> bool:
+    """Whether a mutant on this source line only changes Numba's compile flags
+    (``cache``, ``inline``, ``error_model``, ``parallel`` of ``@njit(...)``): the results are
+    the same, and with the JIT off (as mutants are tested) nothing is compiled."""
+    return line.strip().startswith("@njit(")
+
+
+def changed_lines(diff: str) -> tuple[str, str]:
+    """The stripped text of a mutant's removed and added line (empty if none)."""
+    lines = diff.splitlines()
+    removed = [x[1:] for x in lines if x.startswith("-") and not x.startswith("---")]
+    added = [x[1:] for x in lines if x.startswith("+") and not x.startswith("+++")]
+    return " ".join(x.strip() for x in removed), " ".join(x.strip() for x in added)
+
+
+def load_equivalent(path: Path) -> set[tuple[str, str, str]]:
+    """``(module, before, after)`` of each ``[[mutant]]`` judged equivalent in ``path``."""
+    if not path.exists():
+        return set()
+    entries = tomllib.loads(path.read_text(encoding="utf-8")).get("mutant", [])
+    return {(e["module"], e["before"].strip(), e["after"].strip()) for e in entries}
+
+
+class Sources:
+    """Source lines of the mutated modules, read once each (relative to ``root``)."""
+
+    def __init__(self, root: Path) -> None:
+        self.root, self.lines = root, {}
+
+    def line(self, module: str, row: int) -> str:
+        if module not in self.lines:
+            path = self.root / module
+            self.lines[module] = path.read_text().splitlines() if path.exists() else []
+        lines = self.lines[module]
+        return lines[row - 1] if 0 < row <= len(lines) else ""
+
+
+def tally(rows, equivalent: set, sources: Sources):
+    """Counters of killed, mutants, equivalent and pending per module, and the survivors not
+    judged equivalent as ``(module, line, operator, worker, diff)``."""
+    killed, total, judged, pending = Counter(), Counter(), Counter(), Counter()
     survivors = []
     for module, operator, line, worker, test, diff in rows:
-        if worker == "SKIPPED":
+        removed, added = changed_lines(diff or "")
+        if worker == "SKIPPED" or compile_flag(removed if diff else sources.line(module, line)):
             continue
         if worker is None:
             pending[module] += 1
@@ -35,17 +79,42 @@ def main() -> None:
         total[module] += 1
         if worker == "TIMEOUT" or test == "KILLED":
             killed[module] += 1
+        elif (not removed and not added) or (module, removed, added) in equivalent:
+            judged[module] += 1
         else:
             survivors.append((module, line, operator, worker, diff or ""))
-    print(f"{'module':48} {'killed':>7} {'mutants':>8} {'score':>7} {'pending':>8}")
-    for module in sorted(total.keys() | pending.keys()):
-        score = 100.0 * killed[module] / total[module] if total[module] else float("nan")
+    return killed, total, judged, pending, survivors
+
+
+def percent(part: int, whole: int) -> float:
+    return 100.0 * part / whole if whole else float("nan")
+
+
+def report(killed: Counter, total: Counter, judged: Counter, pending: Counter) -> None:
+    head = ("killed", "mutants", "equiv", "score", "w/o eq", "pending")
+    print(f"{'module':44} " + " ".join(f"{h:>7}" for h in head))
+    modules = sorted(total.keys() | pending.keys())
+    for name, keys in [*((m, [m]) for m in modules), ("all", modules)]:
+        k, t, e, p = (sum(c[m] for m in keys) for c in (killed, total, judged, pending))
         print(
-            f"{module:48} {killed[module]:7d} {total[module]:8d} {score:6.1f}% {pending[module]:8d}"
+            f"{name:44} {k:7d} {t:7d} {e:7d} {percent(k, t):6.1f}% {percent(k, t - e):6.1f}% {p:7d}"
         )
-    all_killed, all_total = sum(killed.values()), sum(total.values())
-    score = 100.0 * all_killed / all_total if all_total else float("nan")
-    print(f"{'all':48} {all_killed:7d} {all_total:8d} {score:6.1f}% {sum(pending.values()):8d}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("session")
+    parser.add_argument("--survivors", help="write the diffs of survivors not judged equivalent")
+    parser.add_argument("--equivalent", type=Path, default=ROOT / "mutation" / "equivalent.toml")
+    parser.add_argument("--root", type=Path, default=ROOT, help="where the mutated sources are")
+    args = parser.parse_args()
+    connection = sqlite3.connect(f"file:{args.session}?mode=ro", uri=True)
+    rows = connection.execute(QUERY).fetchall()
+    connection.close()
+    killed, total, judged, pending, survivors = tally(
+        rows, load_equivalent(args.equivalent), Sources(args.root)
+    )
+    report(killed, total, judged, pending)
     if args.survivors:
         with open(args.survivors, "w", encoding="utf-8") as out:
             for module, line, operator, worker, diff in sorted(survivors):
