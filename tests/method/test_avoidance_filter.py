@@ -12,8 +12,14 @@ import pytest
 from swarmnav.engine import avoidance, robot_loop
 from swarmnav.method.avoidance import Obstacle, obstacle_row
 from swarmnav.method.avoidance_compiled import (
+    AT_REST,
     CONSTRAINTS,
+    FULL_SHARE,
+    HALF_SHARE,
     add_constraint,
+    add_obstacle_constraints,
+    agent_constraint,
+    in_reach,
     obstacle_distance,
     safe_command,
 )
@@ -63,6 +69,28 @@ def test_the_speed_ball_and_a_half_space_meet_at_the_nearest_point():
     rows, count = _rows(((0.0, 0.0, 1.0), 0.1))
     vx, vy, vz, _ = safe_command(1.0, 0.0, 0.0, rows, count, 0.5)
     assert (vx, vy, vz) == pytest.approx((math.sqrt(0.24), 0.0, 0.1), abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("share", "b"),
+    [(AT_REST, -5.0), (FULL_SHARE, -5.0 - 1.1), (HALF_SHARE, 0.5 * (-5.0 - 1.3))],
+    ids=["at rest", "full share", "half share"],
+)
+def test_an_agent_constraint_in_three_dimensions_by_hand(share, b):
+    # d = (1, 2, 2), r = 3: a = -d / r; D = 0.5 m, gamma = 2/s: -gamma h = -2 (3 - 0.5) = -5;
+    # v = (0.3, 0.6, 0.9): a . v = -3.3 / 3; o + v = (0.9, 0.3, 1.2): a . (o + v) = -3.9 / 3
+    got = agent_constraint(1.0, 2.0, 2.0, 3.0, 0.5, 2.0, share, 0.6, -0.3, 0.3, 0.3, 0.6, 0.9)
+    assert got == pytest.approx((-1.0 / 3.0, -2.0 / 3.0, -2.0 / 3.0, b), abs=1e-15)
+
+
+def test_an_agent_or_obstacle_at_exactly_the_reach_constrains_nothing():
+    # the reach D + 2 U horizon is the distance from which no |u| <= U can be bound
+    assert in_reach(1.25, 1.5) and not in_reach(1.5, 1.5) and not in_reach(0.0, 1.5)
+    plane = obstacle_row(Obstacle("plane", {"point": (0.0, 0.0, 0.0), "normal": (0.0, 0.0, 1.0)}))
+    rows = np.zeros((CONSTRAINTS, 7))
+    assert add_obstacle_constraints(rows, 0, plane[None], 0.0, 0.0, 1.5, 2.0, 1.5, 0.5, 2.0) == 0
+    assert add_obstacle_constraints(rows, 0, plane[None], 0.0, 0.0, 1.25, 2.0, 1.5, 0.5, 2.0) == 1
+    assert tuple(rows[0, :4]) == (0.0, 0.0, 1.0, -2.0 * (1.25 - 0.5))
 
 
 SHAPES = {

@@ -30,6 +30,12 @@ def test_a_sphere_off_the_origin():
     assert got == pytest.approx((1.5, 0.6, 0.0, 0.8))
 
 
+def test_at_a_spheres_centre_the_normal_is_up():
+    # no direction from the centre: the distance is minus the radius and the normal +z
+    got = _distance("sphere", (1.0, -2.0, 3.0), center=(1.0, -2.0, 3.0), radius=0.5)
+    assert got == (-0.5, 0.0, 0.0, 1.0)
+
+
 BOX = {"min": (0.0, 0.0, 0.0), "max": (1.0, 2.0, 3.0)}
 
 
@@ -50,6 +56,23 @@ BOX = {"min": (0.0, 0.0, 0.0), "max": (1.0, 2.0, 3.0)}
 )
 def test_a_box_from_each_side(point, expected):
     assert _distance("box", point, **BOX) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize(
+    ("point", "expected"),
+    [
+        ((1.5, -2.5, 3.5), (0.5, 0.0, -1.0, 0.0)),
+        ((1.5, 1.25, 3.5), (0.25, 0.0, 1.0, 0.0)),
+        ((0.5, -1.0, 3.5), (0.5, -1.0, 0.0, 0.0)),
+        ((1.5, -1.0, 4.75), (0.75, 0.0, 0.0, 1.0)),
+    ],
+    ids=["-y", "+y", "-x", "+z"],
+)
+def test_a_box_off_the_origin(point, expected):
+    # every corner of min (1, -2, 3), max (2, 1, 4) differs in each coordinate
+    assert _distance("box", point, min=(1.0, -2.0, 3.0), max=(2.0, 1.0, 4.0)) == pytest.approx(
+        expected
+    )
 
 
 def test_at_the_centre_of_a_cube_the_first_axis_gives_the_normal():
@@ -89,7 +112,8 @@ def test_a_tilted_cylinder():
 
 
 @pytest.mark.parametrize(
-    "axis", [(0.0, 0.0, 1.0), (0.0, 0.6, 0.8), (0.96, 0.28, 0.0), (-1.0, 0.0, 0.0)]
+    "axis",
+    [(0.0, 0.0, 1.0), (0.0, 0.6, 0.8), (0.6, 0.0, 0.8), (0.96, 0.28, 0.0), (-1.0, 0.0, 0.0)],
 )
 def test_on_the_axis_the_normal_is_a_unit_vector_across_it(axis):
     # halfway up a thin cylinder the side (0.5 m away) is nearer than either cap (5 m)

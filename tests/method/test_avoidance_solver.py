@@ -103,19 +103,36 @@ def test_a_table_reused_for_the_next_follower_gives_what_a_fresh_one_gives():
     assert again == first
 
 
+@pytest.mark.parametrize(
+    ("towards", "across"),
+    [((0.6, 0.8, 0.0), (0.8, -0.6, 0.0)), ((0.8, 0.0, 0.6), (-0.6, 0.0, 0.8))],
+)
+def test_an_agent_at_exactly_the_distance_d_stops_only_the_approach(towards, across):
+    # an agent at D along the unit n (b = 0, a = -n): u0 = 0.5 n + 0.3 t loses its part along
+    # n and keeps its part 0.3 t across it (the constraint holds with equality, up to rounding)
+    rows, count = _rows((tuple(-c for c in towards), 0.0))
+    u0 = 0.5 * np.array(towards) + 0.3 * np.array(across)
+    v = safe_command(*u0, rows, count, 1.0)
+    assert v[3]
+    assert v[:3] == pytest.approx(0.3 * np.array(across), abs=1e-9)
+
+
 E = (0.0, 0.6, 0.8)
 
 
-def test_conflicting_constraints_scale_the_command_until_those_with_b_at_most_0_hold():
+@pytest.mark.parametrize(
+    ("e", "across"), [(E, (0.3, 0.0, 0.0)), ((-0.8, 0.0, 0.6), (0.0, 0.3, 0.0))]
+)
+def test_conflicting_constraints_scale_the_command_until_those_with_b_at_most_0_hold(e, across):
     # e . u <= 0.2 (b = -0.2, kept by scaling) and e . u >= 0.4 (b = 0.4, a leader coming
-    # closer) cannot both hold: the projections end on the second, u = 0.4 e + (0.3, 0, 0),
+    # closer) cannot both hold: the projections end on the second, u = 0.4 e + across,
     # which is scaled by 0.2 / 0.4
-    minus_e = tuple(-c for c in E)
-    rows, count = _rows((minus_e, -0.2), (E, 0.4))
-    u0 = np.array([0.3, 0.0, 0.0]) + 0.5 * np.array(E)
+    minus_e = tuple(-c for c in e)
+    rows, count = _rows((minus_e, -0.2), (e, 0.4))
+    u0 = np.array(across) + 0.5 * np.array(e)
     v = safe_command(*u0, rows, count, 1.0)
     assert v[3]
-    assert v[:3] == pytest.approx(0.5 * (np.array([0.3, 0.0, 0.0]) + 0.4 * np.array(E)), abs=1e-9)
+    assert v[:3] == pytest.approx(0.5 * (np.array(across) + 0.4 * np.array(e)), abs=1e-9)
 
 
 def test_conflicting_constraints_with_b_above_0_are_left_unscaled():
