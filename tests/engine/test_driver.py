@@ -10,7 +10,13 @@ import pytest
 from helpers import small_scenario
 
 from swarmnav.engine import avoidance
-from swarmnav.engine.driver import PARALLEL_THRESHOLD, collision_violation, simulate, use_threads
+from swarmnav.engine.driver import (
+    PARALLEL_THRESHOLD,
+    _next_chunk,
+    collision_violation,
+    simulate,
+    use_threads,
+)
 from swarmnav.results.result import Violation
 from swarmnav.scenario.scenario import scenario_from_dict
 
@@ -29,6 +35,15 @@ def test_threads_from_the_threshold_on_and_only_with_more_than_one(two_threads):
     assert use_threads(10 * PARALLEL_THRESHOLD) == (two_threads > 1)
     numba.set_num_threads(1)
     assert not use_threads(10 * PARALLEL_THRESHOLD)
+
+
+def test_chunks_grow_towards_the_target_wall_time():
+    # 1000 steps took 0.05 s: 2000 steps take CHUNK_SECONDS = 0.1 s, within 8-fold growth;
+    # a chunk too quick to time grows 4-fold; at least 100 steps, at most 8 times the last
+    assert _next_chunk(1000, 1000, 0.05) == 2000
+    assert _next_chunk(1000, 1000, 0.0) == 4000
+    assert _next_chunk(1000, 1000, 100.0) == 100
+    assert _next_chunk(1000, 1000, 1e-6) == 8000
 
 
 def test_a_run_without_contact_has_no_collision_violation():

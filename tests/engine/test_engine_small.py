@@ -127,11 +127,16 @@ def test_a_mover_exactly_at_rho_before_the_step_is_sensed(axis, start, t_select)
         assert result.t_select[1] == pytest.approx(t_select, abs=1e-12)
 
 
-def test_a_follower_not_sensed_at_the_start_does_not_hide_the_others():
-    # Follower 1 has the leader beyond rho before the step and within it after; follower 2,
-    # listed after it in the same grid cell, is crossed in the first step and selects then.
+F2 = sn.Follower(2.0, 1.5, 1.0, 0.5, 0.6, 2.0, 0.5, 1.0)
+
+
+@pytest.mark.parametrize("first", [F9, F2], ids=["before the step", "after the step"])
+def test_a_follower_not_sensed_at_the_start_does_not_hide_the_others(first):
+    # Follower 1 has the leader beyond rho before the step (rho = 9: 9.55 m, then 7.6 m) or
+    # after it (rho = 2); follower 2, listed after it in the same grid cell, is crossed in
+    # the first step and selects then.
     positions = [(9.0, 0, 0), (2.0, 6.5, 0), (0, 0, 0)]
-    scenario = one_step_scenario([F9, F9], positions, axis=0)
+    scenario = one_step_scenario([first, F9], positions, axis=0)
     for result in (sn.simulate(scenario), simulate_reference(scenario)):
         assert result.targets[2] == 0
         assert result.t_select[2] == pytest.approx(2.0 / 3.0, abs=1e-12)

@@ -317,6 +317,14 @@ def test_distance_exactly_at_the_tolerated_min_radius_is_kept():
     assert compiled.violations["distance"] is None
 
 
+def test_theta_stays_pi_when_the_distance_underflows():
+    # 1e-160 m straight above its target: r**2 = 1e-320 is subnormal, so the computed r is
+    # a little below |dz| and dz / r a little below -1; theta is still pi, the bottom pole
+    above = scenario([follower()], [(0, 0, 0), (0, 0, 1e-160)], duration=0.02)
+    compiled = sn.simulate(above, targets=np.array([-1, 0]))
+    assert compiled.theta[0, 1] == math.pi
+
+
 def test_a_follower_on_its_target_has_theta_of_the_horizontal():
     # r = 0: the law gives no direction (e_r = 0, so cos(theta) = 0, theta = pi/2) and no
     # velocity; the distance bound rho''' is broken at once

@@ -84,6 +84,16 @@ def test_the_children_of_a_tree_in_compressed_rows():
     np.testing.assert_array_equal(child_items, [1, 2, 3, 4, 5])
 
 
+def test_the_children_of_a_forest_leave_out_the_followers_without_a_parent():
+    #   0 -> 3;  3 -> 2;  1 has no parent (not reached)
+    parent = np.array([-1, -1, 3, 0])
+    child_start = np.full(5, 99, dtype=np.int64)
+    child_items = np.full(4, 99, dtype=np.int64)
+    tree_children(parent, child_start, child_items)
+    np.testing.assert_array_equal(child_start, [0, 1, 1, 1, 2])
+    np.testing.assert_array_equal(child_items[:2], [3, 2])
+
+
 def _certificate(pos):
     """A chain's spanning tree from a search and its children."""
     table, whole, _, parent = _search(pos)

@@ -616,6 +616,19 @@ def test_kernel_agrees_with_numpy_property(
     assert c_k == pytest.approx(c_t, abs=1e-15)
 
 
+def test_the_corrected_gains_change_the_law_inside_the_inner_sphere() -> None:
+    # a minimum radius of 0.1 m, far below rho'' / 9.2841: the corrected V is below the
+    # paper's, and with k = sigma = 0, at r = 2 m < rho'' the law is case (a),
+    # u = a' (r - rho'') e_r
+    f = Follower(9.0, 7.0, 4.1, 0.1, 10.0, 2.1, 0.0, 0.0)
+    paper, corrected = f.gains_for("paper"), f.gains_for("corrected")
+    assert corrected.V < paper.V and paper == f.gains
+    for name, g in (("paper", paper), ("corrected", corrected)):
+        v, up = control_law(f, (0.0, 0.0, 2.0), 0.0, gains=name)
+        assert v == pytest.approx((0.0, 0.0, g.a_inner * (2.0 - 4.1)), abs=1e-15)
+        assert up == pytest.approx(g.a_inner * 2.1)
+
+
 def test_a_target_closer_than_same_place_gives_no_radial_direction() -> None:
     # found by Hypothesis: at r = 1.3e-160 m the squares underflow and e_r loses its norm,
     # so |u| exceeded U'. Below SAME_PLACE the law treats the target as at r = 0.
@@ -623,5 +636,7 @@ def test_a_target_closer_than_same_place_gives_no_radial_direction() -> None:
     e = np.array([0.0, 1.0, 1.0]) / np.sqrt(2.0)
     v, up = control_law(f, 1.3370924308988698e-160 * e, 0.0)
     assert np.linalg.norm(v) <= up and np.all(v == 0.0)
+    kernel = kernel_law(*kernel_args(parameter_table([f]), 1), *(1.3370924308988698e-160 * e), 0.0)
+    assert kernel[:3] == (0.0, 0.0, 0.0)
     outside, _ = control_law(f, 1e-140 * e, 0.0)
     assert np.linalg.norm(outside) == pytest.approx(f.gains.a_inner * 2.0, rel=1e-12)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -26,6 +28,12 @@ def test_segments_hold_each_velocity_until_its_time_then_stop():
         np.testing.assert_allclose(leader_velocity(path.until, path.velocity, t), v, atol=1e-15)
     assert path.max_speed == pytest.approx(2.0)
     assert sn.from_segments((0, 0, 0), 1.0, []).max_speed == 0.0
+
+
+def test_a_leader_path_cannot_be_changed_once_made():
+    path = sn.from_segments((1.0, 2.0, 3.0), 2.0, [(1.5, (3, 0, 4))])
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        path.position = np.zeros(3)
 
 
 def test_waypoints_become_segments_at_the_given_speed():

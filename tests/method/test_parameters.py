@@ -171,6 +171,12 @@ def test_leader_bound_is_min_of_V() -> None:
     assert leader_speed_bound([followers[2]]) == pytest.approx(0.6703465, abs=1e-7)
 
 
+def test_a_trusted_follower_holds_the_values_given() -> None:
+    values = table_1_row(3)
+    trusted = Follower.trusted(values)
+    assert trusted.as_dict() == values and trusted == Follower(**values)
+
+
 def test_leader_bound_needs_followers() -> None:
     with pytest.raises(ParameterError) as info:
         leader_speed_bound([])

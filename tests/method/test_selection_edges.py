@@ -10,10 +10,18 @@ import pytest
 
 from swarmnav.method import selection_compiled as kernels
 from swarmnav.method.parameters import Follower, parameter_table
-from swarmnav.method.selection import choose_target
+from swarmnav.method.selection import choose_target, crossing_fractions
 
 F = Follower(9.0, 7.0, 4.0, 2.0, 0.6, 2.0, 0.5, 1.0)
 BEYOND = float(np.nextafter(9.0, 10.0))
+
+
+def test_a_chord_ending_exactly_on_the_sphere_counts_at_its_entry():
+    # through the unit sphere along x from -2 to 1, ending on it (on it is not inside): it
+    # enters at -1, 1/3 of the way
+    got = crossing_fractions(np.array([[-2.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]), 1.0)
+    assert got[0] == pytest.approx(1.0 / 3.0)
+    assert kernels.crossing_fraction(-2.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0) == pytest.approx(1 / 3)
 
 
 @pytest.mark.parametrize(

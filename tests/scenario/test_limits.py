@@ -5,6 +5,7 @@ boundary and accepted on the other."""
 from __future__ import annotations
 
 import math
+import sys
 import warnings
 from typing import Any
 
@@ -104,6 +105,19 @@ def test_radii_at_the_bottom_of_floating_point() -> None:
     assert rule == "outer_radius: too small, h underflows"
     accepted = follower(**{k: v * 1e-300 for k, v in tiny.items()})
     assert accepted.gains.h == pytest.approx(1e-300)
+
+
+def test_a_band_gain_that_overflows_is_refused() -> None:
+    # rho'' - rho''' = 1e-300 m, and the band rho' - rho'' = w a few times the smallest normal
+    # float: with U**2 = 10 tiny and A = 100, w A / (2 sqrt(9 + 2 sqrt6) U**2) > 1, so l = 1
+    # and the band gain is 2 / w: above 1 / tiny at w = 1.5 tiny, below it at w = 2.5 tiny
+    tiny = sys.float_info.min
+    radii = {"sensing_radius": 3e-300, "inner_radius": 2e-300, "min_radius": 1e-300}
+    limits = {"max_speed": math.sqrt(10.0 * tiny), "max_accel": 100.0, **radii}
+    rule = refused_follower(outer_radius=2e-300 + 1.5 * tiny, **limits)
+    assert rule == "inner_radius: too large, the band gain 2 l / (rho' - rho'') overflows"
+    accepted = follower(outer_radius=2e-300 + 2.5 * tiny, **limits)
+    assert accepted.gains.l == 1.0
 
 
 def test_radii_speeds_and_accelerations_have_a_ceiling() -> None:
