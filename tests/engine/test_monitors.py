@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import grid_selection
 
 import swarmnav as sn
 from swarmnav.engine.reference import simulate_reference
@@ -307,6 +308,42 @@ def test_mirror_image_tie_is_broken_by_the_seeded_key_in_engine_and_reference():
         np.testing.assert_allclose(compiled.positions, reference.positions, atol=1e-9)
         times.add(compiled.t_select[3])
     assert len(times) == 1 and 1.0 < times.pop() < 3.0
+
+
+def test_the_tie_break_does_not_depend_on_the_order_the_movers_are_tested_in():
+    # one step of mirror_tie: followers 1 and 2 move in from x = +-5.5 to +-4.9 and cross
+    # follower 3's rho'_3 = 5 at the same instant; the seeded key picks the winner whether
+    # 1 or 2 is tested first
+    keys = {s: {j: tie_key(s, 3, j) for j in (1, 2)} for s in range(40)}
+    winners = {s: min(k, key=k.get) for s, k in keys.items()}
+    prev_pos = np.array([(0, 0, 1.0), (5.5, 0, 0), (-5.5, 0, 0), (0, 0, 0)])
+    pos = prev_pos.copy()
+    pos[1:3, 0] = (4.9, -4.9)
+    target = np.array([-1, 0, 0, -1])
+    for want in (1, 2):
+        seed = next(s for s, w in winners.items() if w == want)
+        for order in ([0, 1, 2], [0, 2, 1]):
+            got, t_select = grid_selection(
+                mirror_tie(seed).table, prev_pos, pos, target, seed, lambda n, o=order: o
+            )
+            assert got[3] == want
+            assert t_select[3] == pytest.approx(0.5 / 0.6)
+
+
+@pytest.mark.parametrize("sphere", [-0.05, -0.15, -0.25, -0.35])
+def test_a_leader_coming_back_past_its_start_is_seen_crossing(sphere):
+    # The leader goes 1 m along +x at 1 m/s (0.1 m a step), then back along -x past its
+    # start towards resting follower 1, whose rho' = 7 sphere is at x = `sphere` (the
+    # follower 7 m beyond it): the crossing is near the leader's start, where a wrong travel
+    # distance (say, |x| for |dx|) would come out small and skip the step it is crossed in.
+    path = sn.from_segments((0.0, 0.0, 0.0), 1.0, [(1.0, (1, 0, 0)), (10.0, (-1, 0, 0))])
+    run = sn.Scenario(
+        followers=(follower(),), positions=np.array([(0, 0, 0), (sphere - 7.0, 0, 0)]),
+        leader=path, dt=0.1, duration=3.0, record_every=1000, allow_unsafe=True,
+    )  # fmt: skip
+    for result in (sn.simulate(run), simulate_reference(run)):
+        assert result.targets[1] == 0
+        assert result.t_select[1] == pytest.approx(2.0 - sphere, abs=1e-9)
 
 
 def test_distance_exactly_at_the_tolerated_min_radius_is_kept():

@@ -5,34 +5,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pytest
+from helpers import grid_selection
 
 import swarmnav as sn
-from swarmnav.engine import loop
-from swarmnav.engine.driver import _scratch
 from swarmnav.method import selection_compiled as kernels
 from swarmnav.method.parameters import parameter_table
-from swarmnav.util import grid
-
-
-def grid_selection(table, prev_pos, pos, target, seed, order=None):
-    """One call of the loop's grid-based selection with every mover due for a test; the
-    movers are taken in index order, or in the order of the permutation ``order``."""
-    target = target.copy()
-    t_select = np.full(len(target), np.nan)
-    resting = np.flatnonzero(target == kernels.NO_TARGET)
-    resting = resting[resting > 0]
-    movers = np.flatnonzero((target != kernels.NO_TARGET) | (np.arange(len(target)) == 0))
-    if order is not None:
-        movers = movers[order(len(movers))]
-    inv_cell = 1.0 / table[1:, 0].max()
-    grid_arrays = grid.build(pos, resting, inv_cell)
-    floor_gap = table[1:, 0].max() - table[1:, 1].max()
-    loop.select_step(
-        table, prev_pos, pos, target, t_select, np.zeros(len(pos)), np.zeros(len(pos)),
-        grid_arrays, inv_cell, floor_gap, seed, 1, 1.0, _scratch(len(pos))[:5],
-        np.zeros(len(pos), dtype=np.int64), movers, len(movers),
-    )  # fmt: skip
-    return target, t_select
 
 
 @pytest.mark.parametrize("seed", range(8))

@@ -8,6 +8,8 @@ from helpers import table_1_row
 
 from swarmnav.method.parameters import Follower
 from swarmnav.method.placement import (
+    _fits,
+    _insert,
     assumption1_problems,
     band_unreachable,
     describe_unreachable,
@@ -29,6 +31,37 @@ def test_issue_placement_holds_assumption_1_but_two_followers_are_unreachable():
     assert assumption1_problems(positions, followers) == []
     assert band_unreachable(positions, followers) == [2, 3]
     assert "followers 2, 3" in describe_unreachable([2, 3])
+
+
+FAR = np.array([(-1000.0 - 20.0 * i, 20.0 * j, -1000.0) for i in range(25) for j in range(40)])
+"""1000 followers far from everything: a hash grid of 2048 buckets, so that cells two apart
+almost never share a bucket."""
+
+
+def test_the_nearest_agent_beyond_the_largest_outer_radius_is_named():
+    # Cells of rho' = 7 m: follower 1 at x = 70.1 (cell 10) has nobody within 7 m; follower 2
+    # is 13.8 m away in the next cell, follower 3 only 10.6 m away two cells over (x = 59.5,
+    # cell 8): the nearest, though outside the grid's neighbourhood
+    near = [(70.1, 3.5, 3.5), (83.9, 3.5, 3.5), (59.5, 3.5, 3.5)]
+    positions = np.vstack([np.zeros(3), near, FAR])
+    problems = assumption1_problems(positions, [ROW_1] * (len(positions) - 1))
+    assert "follower 1: no agent in its band 4 m < r < 7 m (nearest is follower 3 at 10.6 m)" in (
+        problems
+    )
+
+
+def test_a_placed_agent_just_within_the_exclusion_across_a_cell_face_is_seen():
+    # cells of 1 m (the largest exclusion radius); follower 1 at x = 1 lies on the face of
+    # the cell next to the candidate's, 0.9999999 m from the candidate at x = 1e-7 (within
+    # its 1 m); a candidate at x = -1e-7 is 1.0000001 m away and fits
+    pos = np.array([[5.0, 5.0, 5.0], [1.0, 0.5, 0.5], [1e-7, 0.5, 0.5]])
+    heads, after = np.full(16, -1, dtype=np.int64), np.full(3, -1, dtype=np.int64)
+    _insert(pos, 0, 1.0, 15, heads, after)
+    _insert(pos, 1, 1.0, 15, heads, after)
+    exclusion = np.array([0.0, 1.0, 1.0])
+    assert not _fits(pos, 2, exclusion, 1.0, 15, heads, after)
+    pos[2, 0] = -1e-7
+    assert _fits(pos, 2, exclusion, 1.0, 15, heads, after)
 
 
 def test_a_chain_of_bands_reaches_everyone():

@@ -125,3 +125,8 @@ def test_radii_speeds_and_accelerations_have_a_ceiling() -> None:
     assert refused_follower(max_speed=2 * MAX_SCALE).startswith("max_speed: too large")
     assert refused_follower(max_accel=2 * MAX_SCALE).startswith("max_accel: too large")
     assert follower(sensing_radius=MAX_SCALE).sensing_radius == MAX_SCALE
+    # the README's ceiling, 10^15, is accepted; the next float above it is not
+    assert follower(max_speed=1e15).max_speed == 1e15
+    assert refused_follower(max_speed=math.nextafter(1e15, math.inf)).startswith(
+        "max_speed: too large"
+    )
