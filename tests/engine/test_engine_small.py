@@ -152,6 +152,22 @@ FAR = np.array([(-1000.0 - 20.0 * i, 20.0 * j, -1000.0) for i in range(25) for j
 neighbouring cell left out of the search is almost never met through a shared bucket."""
 
 
+def test_a_mover_far_from_everyone_is_tested_again_within_the_floor_of_its_budget():
+    # Cells of rho = 9 m: a follower two cells ahead of the leader (at x = 20.5) is outside
+    # the cells searched, so the travel budget is the floor rho - rho' = 2 m, beyond which
+    # such a sphere may be met (the 1000 far followers make the grid large enough for its
+    # cell not to share a bucket with those searched). The leader, at 1 m a step, crosses
+    # rho' = 7 at x = 13.5.
+    path = sn.from_segments(np.zeros(3), 2.0, [(10.0, (1, 0, 0))])
+    scenario = sn.Scenario(
+        followers=(F9,) * (1 + len(FAR)), positions=np.vstack([np.zeros(3), (20.5, 0, 0), FAR]),
+        leader=path, dt=0.5, duration=8.0, record_every=1000, allow_unsafe=True,
+    )  # fmt: skip
+    result = sn.simulate(scenario)
+    assert result.targets[1] == 0
+    assert result.t_select[1] == pytest.approx(13.5 / 2.0, abs=1e-12)
+
+
 @pytest.mark.parametrize("offset", OFFSETS)
 def test_a_crossing_in_each_neighbouring_cell_of_a_large_grid_is_seen(offset):
     # The grid's cells (9 m) start at the leader's start, where the engine's coordinates do.

@@ -105,7 +105,11 @@ def test_a_table_reused_for_the_next_follower_gives_what_a_fresh_one_gives():
 
 @pytest.mark.parametrize(
     ("towards", "across"),
-    [((0.6, 0.8, 0.0), (0.8, -0.6, 0.0)), ((0.8, 0.0, 0.6), (-0.6, 0.0, 0.8))],
+    [
+        ((0.6, 0.8, 0.0), (0.8, -0.6, 0.0)),
+        ((0.8, 0.0, 0.6), (-0.6, 0.0, 0.8)),
+        ((0.0, 0.6, 0.8), (0.0, 0.8, -0.6)),
+    ],
 )
 def test_an_agent_at_exactly_the_distance_d_stops_only_the_approach(towards, across):
     # an agent at D along the unit n (b = 0, a = -n): u0 = 0.5 n + 0.3 t loses its part along
@@ -115,6 +119,14 @@ def test_an_agent_at_exactly_the_distance_d_stops_only_the_approach(towards, acr
     v = safe_command(*u0, rows, count, 1.0)
     assert v[3]
     assert v[:3] == pytest.approx(0.3 * np.array(across), abs=1e-9)
+
+
+def test_a_constraint_met_with_slack_stays_untouched_while_the_ball_cuts_the_command():
+    # uz >= -0.1 holds at every point of the cut (0.5, 0, 0) of u0 = (1, 0, 0) to |u| <= 0.5
+    rows, count = _rows(((0.0, 0.0, 1.0), -0.1))
+    v = safe_command(1.0, 0.0, 0.0, rows, count, 0.5)
+    assert v[3]
+    assert v[:3] == pytest.approx((0.5, 0.0, 0.0), abs=1e-12)
 
 
 E = (0.0, 0.6, 0.8)
