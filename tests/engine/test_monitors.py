@@ -18,6 +18,7 @@ from helpers import grid_selection
 
 import swarmnav as sn
 from swarmnav.engine.reference import simulate_reference
+from swarmnav.method import selection_compiled as kernels
 from swarmnav.method.selection import tie_key
 from swarmnav.results.result import Violation
 
@@ -330,20 +331,40 @@ def test_the_tie_break_does_not_depend_on_the_order_the_movers_are_tested_in():
             assert t_select[3] == pytest.approx(0.5 / 0.6)
 
 
+@pytest.mark.parametrize("axis", [0, 1, 2])
 @pytest.mark.parametrize("sphere", [-0.05, -0.15, -0.25, -0.35])
-def test_a_leader_coming_back_past_its_start_is_seen_crossing(sphere):
-    # The leader goes 1 m along +x at 1 m/s (0.1 m a step), then back along -x past its
-    # start towards resting follower 1, whose rho' = 7 sphere is at x = `sphere` (the
-    # follower 7 m beyond it): the crossing is near the leader's start, where a wrong travel
-    # distance (say, |x| for |dx|) would come out small and skip the step it is crossed in.
-    path = sn.from_segments((0.0, 0.0, 0.0), 1.0, [(1.0, (1, 0, 0)), (10.0, (-1, 0, 0))])
+def test_a_leader_coming_back_past_its_start_is_seen_crossing(sphere, axis):
+    # The leader goes 1 m along +axis at 1 m/s (0.1 m a step), then back along -axis past
+    # its start towards resting follower 1, whose rho' = 7 sphere is at `sphere` on the axis
+    # (the follower 7 m beyond it): the crossing is near the leader's start, where a wrong
+    # travel distance (say, |x| for |dx|) would come out small and skip the step it is
+    # crossed in.
+    e = np.eye(3)[axis]
+    path = sn.from_segments((0.0, 0.0, 0.0), 1.0, [(1.0, e), (10.0, -e)])
     run = sn.Scenario(
-        followers=(follower(),), positions=np.array([(0, 0, 0), (sphere - 7.0, 0, 0)]),
+        followers=(follower(),), positions=np.array([np.zeros(3), (sphere - 7.0) * e]),
         leader=path, dt=0.1, duration=3.0, record_every=1000, allow_unsafe=True,
     )  # fmt: skip
     for result in (sn.simulate(run), simulate_reference(run)):
         assert result.targets[1] == 0
         assert result.t_select[1] == pytest.approx(2.0 - sphere, abs=1e-9)
+
+
+def test_crossings_exactly_the_tie_tolerance_apart_are_simultaneous():
+    # Follower 1 moves from x = 7.5 to 6.5 and crosses follower 3's rho'_3 = 7 at 0.5 of the
+    # step; follower 2 from y = 7.500000000001 to 6.500000000001 at 0.500000000001, which is
+    # 0.5 + TIE_TOLERANCE in floating point: a tie, broken by the seeded key either way
+    assert kernels.TIE_TOLERANCE == 1e-12
+    prev_pos = np.array([(50.0, 50.0, 50.0), (7.5, 0, 0), (0, 7.500000000001, 0), (0, 0, 0)])
+    pos = prev_pos - [(0, 0, 0), (1.0, 0, 0), (0, 1.0, 0), (0, 0, 0)]
+    keys = {s: {j: tie_key(s, 3, j) for j in (1, 2)} for s in range(40)}
+    winners = {s: min(k, key=k.get) for s, k in keys.items()}
+    table = scenario([follower()] * 3, list(map(tuple, prev_pos)), duration=1.0).table
+    for want in (1, 2):
+        seed = next(s for s, w in winners.items() if w == want)
+        got, t_select = grid_selection(table, prev_pos, pos, np.array([-1, 0, 0, -1]), seed)
+        assert got[3] == want and t_select[3] == 0.5
+        assert kernels.select_target(table, prev_pos, pos, 3, seed) == (want, 0.5)
 
 
 def test_distance_exactly_at_the_tolerated_min_radius_is_kept():
