@@ -111,10 +111,13 @@ def test_a_table_reused_for_the_next_follower_gives_what_a_fresh_one_gives():
         ((0.0, 0.6, 0.8), (0.0, 0.8, -0.6)),
     ],
 )
-def test_an_agent_at_exactly_the_distance_d_stops_only_the_approach(towards, across):
+@pytest.mark.parametrize("slack", [False, True], ids=["alone", "with a slack constraint"])
+def test_an_agent_at_exactly_the_distance_d_stops_only_the_approach(towards, across, slack):
     # an agent at D along the unit n (b = 0, a = -n): u0 = 0.5 n + 0.3 t loses its part along
-    # n and keeps its part 0.3 t across it (the constraint holds with equality, up to rounding)
-    rows, count = _rows((tuple(-c for c in towards), 0.0))
+    # n and keeps its part 0.3 t across it (the constraint holds with equality, up to
+    # rounding); t . u >= -0.1 beside it holds with slack 0.4 and changes nothing
+    constraints = [(tuple(-c for c in towards), 0.0)] + [(across, -0.1)] * slack
+    rows, count = _rows(*constraints)
     u0 = 0.5 * np.array(towards) + 0.3 * np.array(across)
     v = safe_command(*u0, rows, count, 1.0)
     assert v[3]
