@@ -130,6 +130,18 @@ def test_a_mover_exactly_at_rho_before_the_step_is_sensed(axis, start, t_select)
 F2 = sn.Follower(2.0, 1.5, 1.0, 0.5, 0.6, 2.0, 0.5, 1.0)
 
 
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_mover_ending_the_step_exactly_at_rho_is_sensed(axis):
+    # The leader moves away from resting follower 1 from 6 m to exactly rho = 9 m and
+    # crosses rho' = 7 a third of the way: it is within rho at both ends, so it is selected
+    leader = [0.0, 0.0, 0.0]
+    leader[axis] = -6.0
+    scenario = one_step_scenario([F9], [leader, (0, 0, 0)], axis)
+    for result in (sn.simulate(scenario), simulate_reference(scenario)):
+        assert result.targets[1] == 0
+        assert result.t_select[1] == pytest.approx(1.0 / 3.0, abs=1e-12)
+
+
 @pytest.mark.parametrize("first", [F9, F2], ids=["before the step", "after the step"])
 def test_a_follower_not_sensed_at_the_start_does_not_hide_the_others(first):
     # Follower 1 has the leader beyond rho before the step (rho = 9: 9.55 m, then 7.6 m) or

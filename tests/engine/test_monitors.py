@@ -19,7 +19,7 @@ from helpers import grid_selection
 import swarmnav as sn
 from swarmnav.engine.reference import simulate_reference
 from swarmnav.method import selection_compiled as kernels
-from swarmnav.method.selection import tie_key
+from swarmnav.method.selection import choose_target, tie_key
 from swarmnav.results.result import Violation
 
 C_V = math.sqrt(5.0) * (2.0 + math.sqrt(3.0))
@@ -365,6 +365,8 @@ def test_crossings_exactly_the_tie_tolerance_apart_are_simultaneous():
         got, t_select = grid_selection(table, prev_pos, pos, np.array([-1, 0, 0, -1]), seed)
         assert got[3] == want and t_select[3] == 0.5
         assert kernels.select_target(table, prev_pos, pos, 3, seed) == (want, 0.5)
+        d0, d1 = prev_pos[1:3] - prev_pos[3], pos[1:3] - pos[3]
+        assert choose_target(np.array([1, 2]), d0, d1, 9.0, 7.0, 4.0, 3, seed) == (want, 0.5)
 
 
 def test_distance_exactly_at_the_tolerated_min_radius_is_kept():

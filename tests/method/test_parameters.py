@@ -171,6 +171,12 @@ def test_leader_bound_is_min_of_V() -> None:
     assert leader_speed_bound([followers[2]]) == pytest.approx(0.6703465, abs=1e-7)
 
 
+def test_a_min_radius_of_zero_is_refused() -> None:
+    with pytest.raises(ParameterError) as info:
+        Follower(**{**table_1_row(1), "min_radius": 0.0})
+    assert str(info.value) == "min_radius: must be > 0 (got 0)"
+
+
 def test_a_trusted_follower_holds_the_values_given() -> None:
     values = table_1_row(3)
     trusted = Follower.trusted(values)
