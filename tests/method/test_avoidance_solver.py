@@ -75,13 +75,15 @@ def test_two_constraints_at_an_angle_meet_at_the_nearest_point():
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
-def test_a_command_faster_than_the_bound_is_cut_to_the_ball(axis):
+@pytest.mark.parametrize("speed", [1.0, 0.6])
+def test_a_command_faster_than_the_bound_is_cut_to_the_ball(axis, speed):
+    # twice the bound, or just 20 % above it
     u = np.zeros(3)
-    u[axis] = 1.0
+    u[axis] = speed
     rows, count = _rows()
     vx, vy, vz, active = safe_command(*u, rows, count, 0.5)
     assert active
-    assert (vx, vy, vz) == pytest.approx(0.5 * u, abs=1e-12)
+    assert (vx, vy, vz) == pytest.approx(0.5 * u / speed, abs=1e-12)
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
