@@ -49,10 +49,11 @@ BOX = {"min": (0.0, 0.0, 0.0), "max": (1.0, 2.0, 3.0)}
         ((0.5, 1.0, 3.5), (0.5, 0.0, 0.0, 1.0)),
         ((0.5, 1.0, -0.5), (0.5, 0.0, 0.0, -1.0)),
         ((2.0, 3.0, 4.0), (math.sqrt(3.0), *[1.0 / math.sqrt(3.0)] * 3)),  # off a corner
+        ((1.5, 2.5, 1.5), (math.sqrt(0.5), *[1.0 / math.sqrt(2.0)] * 2, 0.0)),  # off an edge
         ((0.5, 1.9, 1.5), (-0.1, 0.0, 1.0, 0.0)),  # inside, nearest the +y face
         ((0.5, 1.0, 0.2), (-0.2, 0.0, 0.0, -1.0)),  # inside, nearest the bottom
     ],
-    ids=["+x", "-x", "+y", "-y", "+z", "-z", "corner", "inside +y", "inside -z"],
+    ids=["+x", "-x", "+y", "-y", "+z", "-z", "corner", "edge", "inside +y", "inside -z"],
 )
 def test_a_box_from_each_side(point, expected):
     assert _distance("box", point, **BOX) == pytest.approx(expected)

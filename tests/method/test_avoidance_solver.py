@@ -31,7 +31,7 @@ def test_each_constraint_takes_the_next_row():
     assert not rows[2:].any()
 
 
-@pytest.mark.parametrize("loosest", [0, 5, KEPT - 1])
+@pytest.mark.parametrize("loosest", [0, 1, 5, KEPT - 1])
 def test_a_full_table_replaces_its_loosest_constraint_by_a_tighter_one(loosest):
     bs = [-0.5 - 0.01 * k for k in range(KEPT)]
     bs[loosest] = -1.0

@@ -55,6 +55,11 @@ def test_waypoints_become_segments_at_the_given_speed():
             "segments[3].until",
             "must be later than the previous segment's (3 <= 3)",
         ),
+        (
+            [(2.0, (1, 0, 0)), (1.5, (0, 1, 0))],
+            "segments[2].until",
+            "must be later than the previous segment's (1.5 <= 2)",
+        ),
     ],
 )
 def test_segment_times_must_increase_from_zero(segments, field, message):

@@ -107,6 +107,16 @@ def test_radii_at_the_bottom_of_floating_point() -> None:
     assert accepted.gains.h == pytest.approx(1e-300)
 
 
+def test_a_gain_of_exactly_the_smallest_normal_float_is_accepted() -> None:
+    # radii 6, 5, 2, 1 times the smallest normal float: h = min(rho - rho', rho'' - rho''')
+    # is that float exactly, normal, so accepted (A = 100 keeps V**2 and the band gain normal)
+    tiny = sys.float_info.min
+    radii = [6.0 * tiny, 5.0 * tiny, 2.0 * tiny, tiny]
+    names = ["sensing_radius", "outer_radius", "inner_radius", "min_radius"]
+    accepted = follower(**dict(zip(names, radii, strict=True)), max_accel=100.0)
+    assert accepted.gains.h == tiny
+
+
 def test_a_band_gain_that_overflows_is_refused() -> None:
     # rho'' - rho''' = 1e-300 m, and the band rho' - rho'' = w a few times the smallest normal
     # float: with U**2 = 10 tiny and A = 100, w A / (2 sqrt(9 + 2 sqrt6) U**2) > 1, so l = 1
