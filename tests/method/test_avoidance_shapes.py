@@ -110,6 +110,10 @@ def test_a_tilted_cylinder():
     got = _distance("cylinder", (2.0, 3.0, 4.0), base=(0.0, 0.0, 0.0), axis=(0.0, 0.6, 0.8),
                     radius=1.0, height=10.0)  # fmt: skip
     assert got == pytest.approx((1.0, 1.0, 0.0, 0.0))
+    # 5 m up the axis and 2 m across it along (0, 0.8, -0.6)
+    got = _distance("cylinder", (0.0, 4.6, 2.8), base=(0.0, 0.0, 0.0), axis=(0.0, 0.6, 0.8),
+                    radius=1.0, height=10.0)  # fmt: skip
+    assert got == pytest.approx((1.0, 0.0, 0.8, -0.6))
 
 
 @pytest.mark.parametrize(

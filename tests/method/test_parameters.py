@@ -171,6 +171,21 @@ def test_leader_bound_is_min_of_V() -> None:
     assert leader_speed_bound([followers[2]]) == pytest.approx(0.6703465, abs=1e-7)
 
 
+@pytest.mark.parametrize(
+    ("equal", "message"),
+    [
+        ({"min_radius": 4.0}, "min_radius: must be smaller than inner_radius (4 >= 4)"),
+        ({"inner_radius": 7.0}, "inner_radius: must be smaller than outer_radius (7 >= 7)"),
+        ({"outer_radius": 9.0}, "outer_radius: must be smaller than sensing_radius (9 >= 9)"),
+    ],
+)
+def test_equal_radii_are_refused(equal, message) -> None:
+    # the radii are strictly ordered, min < inner < outer < sensing (follower 1: 2, 4, 7, 9 m)
+    with pytest.raises(ParameterError) as info:
+        Follower(**{**table_1_row(1), **equal})
+    assert str(info.value) == message
+
+
 def test_a_min_radius_of_zero_is_refused() -> None:
     with pytest.raises(ParameterError) as info:
         Follower(**{**table_1_row(1), "min_radius": 0.0})
