@@ -118,7 +118,14 @@ def test_a_tilted_cylinder():
 
 @pytest.mark.parametrize(
     "axis",
-    [(0.0, 0.0, 1.0), (0.0, 0.6, 0.8), (0.6, 0.0, 0.8), (0.96, 0.28, 0.0), (-1.0, 0.0, 0.0)],
+    [
+        (0.0, 0.0, 1.0),
+        (0.0, 1.0, 0.0),
+        (0.0, 0.6, 0.8),
+        (0.6, 0.0, 0.8),
+        (0.96, 0.28, 0.0),
+        (-1.0, 0.0, 0.0),
+    ],
 )
 def test_on_the_axis_the_normal_is_a_unit_vector_across_it(axis):
     # halfway up a thin cylinder the side (0.5 m away) is nearer than either cap (5 m)

@@ -126,6 +126,16 @@ def test_an_agent_at_exactly_the_distance_d_stops_only_the_approach(towards, acr
     assert v[:3] == pytest.approx(0.3 * np.array(across), abs=1e-9)
 
 
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_slow_command_breaking_a_constraint_is_moved_onto_it(axis):
+    # u . e_axis >= 0.1 broken by u0 = -0.2 e_axis, well within |u| <= 1: u = 0.1 e_axis
+    e = np.eye(3)[axis]
+    rows, count = _rows((tuple(e), 0.1))
+    v = safe_command(*(-0.2 * e), rows, count, 1.0)
+    assert v[3]
+    assert v[:3] == pytest.approx(0.1 * e, abs=1e-12)
+
+
 def test_a_constraint_met_with_slack_stays_untouched_while_the_ball_cuts_the_command():
     # uz >= -0.1 holds at every point of the cut (0.5, 0, 0) of u0 = (1, 0, 0) to |u| <= 0.5
     rows, count = _rows(((0.0, 0.0, 1.0), -0.1))
