@@ -18,6 +18,7 @@ from swarmnav.method.parameters import (
     PARAMETER_NAMES,
     Follower,
     leader_speed_bound,
+    parameter_problem,
     parameter_table,
     table_accel_sup,
 )
@@ -184,6 +185,13 @@ def test_equal_radii_are_refused(equal, message) -> None:
     with pytest.raises(ParameterError) as info:
         Follower(**{**table_1_row(1), **equal})
     assert str(info.value) == message
+
+
+def test_the_first_follower_breaking_a_rule_is_the_one_named() -> None:
+    # followers 2 and 3 (rows 1 and 2) both break a rule: row 1 is reported, with its rule
+    columns = {name: np.array(TABLE_1[name][:3], dtype=float) for name in PARAMETER_NAMES}
+    columns["k"][1:] = (1.5, -2.0)
+    assert parameter_problem(columns) == (1, "k", "must satisfy |k| <= 1 (got 1.5)")
 
 
 def test_a_min_radius_of_zero_is_refused() -> None:
