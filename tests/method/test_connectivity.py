@@ -38,7 +38,7 @@ def _search(pos, exists=None):
     n_agents = len(pos)
     table = parameter_table([FOLLOWER] * (n_agents - 1))
     visited = np.zeros(n_agents, dtype=np.bool_)
-    queue = np.zeros(n_agents, dtype=np.int64)
+    queue = np.full(n_agents, n_agents - 1, dtype=np.int64)  # work space left dirty
     parent = np.zeros(n_agents, dtype=np.int64)
     exists = np.ones(n_agents, dtype=np.bool_) if exists is None else exists
     whole = leader_semi_connected_tree(table, pos, visited, queue, parent, exists)

@@ -638,5 +638,7 @@ def test_a_target_closer_than_same_place_gives_no_radial_direction() -> None:
     assert np.linalg.norm(v) <= up and np.all(v == 0.0)
     kernel = kernel_law(*kernel_args(parameter_table([f]), 1), *(1.3370924308988698e-160 * e), 0.0)
     assert kernel[:3] == (0.0, 0.0, 0.0)
+    at = kernel_law(*kernel_args(parameter_table([f]), 1), law_compiled.SAME_PLACE, 0.0, 0.0, 0.0)
+    assert at[:3] == (0.0, 0.0, 0.0)  # at SAME_PLACE exactly, too
     outside, _ = control_law(f, 1e-140 * e, 0.0)
     assert np.linalg.norm(outside) == pytest.approx(f.gains.a_inner * 2.0, rel=1e-12)
