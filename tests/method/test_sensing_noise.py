@@ -71,6 +71,13 @@ def test_each_uniform_is_the_documented_hash_chain_bit_for_bit(draw):
     assert uniform(*draw) == _uniform_by_hand(*draw)
 
 
+@pytest.mark.parametrize("draw", [(0, 0, 0, 0), (7, 12345, 3, 9), (2**31, 1, 2, 1)])
+def test_a_detection_is_missed_when_the_uniform_of_stream_6_is_below_the_dropout(draw):
+    # stream 6, apart from the noise's 0-5: missed just above its draw, kept just below
+    u = _uniform_by_hand(*draw, 6)
+    assert missed(*draw, math.nextafter(u, 1.0)) and not missed(*draw, u)
+
+
 def test_a_quiet_draw_is_smaller_than_its_size_and_most_draws_are_quiet_at_four_deviations():
     noise, quiet_count = 0.01, 0
     for size in (0.005, 0.02, 0.04):
