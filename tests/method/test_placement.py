@@ -17,6 +17,7 @@ from swarmnav.method.placement import (
     placement_tree,
 )
 from swarmnav.scenario.random_swarm import random_followers
+from swarmnav.util.errors import ParameterError
 
 ROW_1 = Follower(**table_1_row(1))  # band 4 < r < 7, sensing 9
 
@@ -62,6 +63,16 @@ def test_a_placed_agent_just_within_the_exclusion_across_a_cell_face_is_seen():
     assert not _fits(pos, 2, exclusion, 1.0, 15, heads, after)
     pos[2, 0] = -1e-7
     assert _fits(pos, 2, exclusion, 1.0, 15, heads, after)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="assumption1_problems without followers fails on NumPy's max of an empty array "
+    "(a raw ValueError) instead of a ParameterError, as leader_speed_bound gives",
+)
+def test_a_placement_without_followers_is_refused_by_a_rule():
+    with pytest.raises(ParameterError, match="at least one follower"):
+        assumption1_problems(np.zeros((1, 3)), [])
 
 
 def test_a_chain_of_bands_reaches_everyone():
