@@ -127,11 +127,28 @@ def test_a_mover_exactly_at_rho_before_the_step_is_sensed(axis, start, t_select)
         assert result.t_select[1] == pytest.approx(t_select, abs=1e-12)
 
 
-def test_a_follower_not_sensed_at_the_start_does_not_hide_the_others():
-    # Follower 1 has the leader beyond rho before the step and within it after; follower 2,
-    # listed after it in the same grid cell, is crossed in the first step and selects then.
+F2 = sn.Follower(2.0, 1.5, 1.0, 0.5, 0.6, 2.0, 0.5, 1.0)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_mover_ending_the_step_exactly_at_rho_is_sensed(axis):
+    # The leader moves away from resting follower 1 from 6 m to exactly rho = 9 m and
+    # crosses rho' = 7 a third of the way: it is within rho at both ends, so it is selected
+    leader = [0.0, 0.0, 0.0]
+    leader[axis] = -6.0
+    scenario = one_step_scenario([F9], [leader, (0, 0, 0)], axis)
+    for result in (sn.simulate(scenario), simulate_reference(scenario)):
+        assert result.targets[1] == 0
+        assert result.t_select[1] == pytest.approx(1.0 / 3.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("first", [F9, F2], ids=["before the step", "after the step"])
+def test_a_follower_not_sensed_at_the_start_does_not_hide_the_others(first):
+    # Follower 1 has the leader beyond rho before the step (rho = 9: 9.55 m, then 7.6 m) or
+    # after it (rho = 2); follower 2, listed after it in the same grid cell, is crossed in
+    # the first step and selects then.
     positions = [(9.0, 0, 0), (2.0, 6.5, 0), (0, 0, 0)]
-    scenario = one_step_scenario([F9, F9], positions, axis=0)
+    scenario = one_step_scenario([first, F9], positions, axis=0)
     for result in (sn.simulate(scenario), simulate_reference(scenario)):
         assert result.targets[2] == 0
         assert result.t_select[2] == pytest.approx(2.0 / 3.0, abs=1e-12)
@@ -145,6 +162,22 @@ OFFSETS = [
 FAR = np.array([(-1000.0 - 20.0 * i, 20.0 * j, -1000.0) for i in range(25) for j in range(40)])
 """1000 resting followers far from everything: a selection grid of 2048 buckets, so a
 neighbouring cell left out of the search is almost never met through a shared bucket."""
+
+
+def test_a_mover_far_from_everyone_is_tested_again_within_the_floor_of_its_budget():
+    # Cells of rho = 9 m: a follower two cells ahead of the leader (at x = 20.5) is outside
+    # the cells searched, so the travel budget is the floor rho - rho' = 2 m, beyond which
+    # such a sphere may be met (the 1000 far followers make the grid large enough for its
+    # cell not to share a bucket with those searched). The leader, at 1 m a step, crosses
+    # rho' = 7 at x = 13.5.
+    path = sn.from_segments(np.zeros(3), 2.0, [(10.0, (1, 0, 0))])
+    scenario = sn.Scenario(
+        followers=(F9,) * (1 + len(FAR)), positions=np.vstack([np.zeros(3), (20.5, 0, 0), FAR]),
+        leader=path, dt=0.5, duration=8.0, record_every=1000, allow_unsafe=True,
+    )  # fmt: skip
+    result = sn.simulate(scenario)
+    assert result.targets[1] == 0
+    assert result.t_select[1] == pytest.approx(13.5 / 2.0, abs=1e-12)
 
 
 @pytest.mark.parametrize("offset", OFFSETS)

@@ -30,6 +30,12 @@ def test_a_sphere_off_the_origin():
     assert got == pytest.approx((1.5, 0.6, 0.0, 0.8))
 
 
+def test_at_a_spheres_centre_the_normal_is_up():
+    # no direction from the centre: the distance is minus the radius and the normal +z
+    got = _distance("sphere", (1.0, -2.0, 3.0), center=(1.0, -2.0, 3.0), radius=0.5)
+    assert got == (-0.5, 0.0, 0.0, 1.0)
+
+
 BOX = {"min": (0.0, 0.0, 0.0), "max": (1.0, 2.0, 3.0)}
 
 
@@ -43,13 +49,31 @@ BOX = {"min": (0.0, 0.0, 0.0), "max": (1.0, 2.0, 3.0)}
         ((0.5, 1.0, 3.5), (0.5, 0.0, 0.0, 1.0)),
         ((0.5, 1.0, -0.5), (0.5, 0.0, 0.0, -1.0)),
         ((2.0, 3.0, 4.0), (math.sqrt(3.0), *[1.0 / math.sqrt(3.0)] * 3)),  # off a corner
+        ((1.5, 2.5, 1.5), (math.sqrt(0.5), *[1.0 / math.sqrt(2.0)] * 2, 0.0)),  # off an edge
         ((0.5, 1.9, 1.5), (-0.1, 0.0, 1.0, 0.0)),  # inside, nearest the +y face
         ((0.5, 1.0, 0.2), (-0.2, 0.0, 0.0, -1.0)),  # inside, nearest the bottom
     ],
-    ids=["+x", "-x", "+y", "-y", "+z", "-z", "corner", "inside +y", "inside -z"],
+    ids=["+x", "-x", "+y", "-y", "+z", "-z", "corner", "edge", "inside +y", "inside -z"],
 )
 def test_a_box_from_each_side(point, expected):
     assert _distance("box", point, **BOX) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize(
+    ("point", "expected"),
+    [
+        ((1.5, -2.5, 3.5), (0.5, 0.0, -1.0, 0.0)),
+        ((1.5, 1.25, 3.5), (0.25, 0.0, 1.0, 0.0)),
+        ((0.5, -1.0, 3.5), (0.5, -1.0, 0.0, 0.0)),
+        ((1.5, -1.0, 4.75), (0.75, 0.0, 0.0, 1.0)),
+    ],
+    ids=["-y", "+y", "-x", "+z"],
+)
+def test_a_box_off_the_origin(point, expected):
+    # every corner of min (1, -2, 3), max (2, 1, 4) differs in each coordinate
+    assert _distance("box", point, min=(1.0, -2.0, 3.0), max=(2.0, 1.0, 4.0)) == pytest.approx(
+        expected
+    )
 
 
 def test_at_the_centre_of_a_cube_the_first_axis_gives_the_normal():
@@ -86,10 +110,22 @@ def test_a_tilted_cylinder():
     got = _distance("cylinder", (2.0, 3.0, 4.0), base=(0.0, 0.0, 0.0), axis=(0.0, 0.6, 0.8),
                     radius=1.0, height=10.0)  # fmt: skip
     assert got == pytest.approx((1.0, 1.0, 0.0, 0.0))
+    # 5 m up the axis and 2 m across it along (0, 0.8, -0.6)
+    got = _distance("cylinder", (0.0, 4.6, 2.8), base=(0.0, 0.0, 0.0), axis=(0.0, 0.6, 0.8),
+                    radius=1.0, height=10.0)  # fmt: skip
+    assert got == pytest.approx((1.0, 0.0, 0.8, -0.6))
 
 
 @pytest.mark.parametrize(
-    "axis", [(0.0, 0.0, 1.0), (0.0, 0.6, 0.8), (0.96, 0.28, 0.0), (-1.0, 0.0, 0.0)]
+    "axis",
+    [
+        (0.0, 0.0, 1.0),
+        (0.0, 1.0, 0.0),
+        (0.0, 0.6, 0.8),
+        (0.6, 0.0, 0.8),
+        (0.96, 0.28, 0.0),
+        (-1.0, 0.0, 0.0),
+    ],
 )
 def test_on_the_axis_the_normal_is_a_unit_vector_across_it(axis):
     # halfway up a thin cylinder the side (0.5 m away) is nearer than either cap (5 m)

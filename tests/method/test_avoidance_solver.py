@@ -31,7 +31,7 @@ def test_each_constraint_takes_the_next_row():
     assert not rows[2:].any()
 
 
-@pytest.mark.parametrize("loosest", [0, 5, KEPT - 1])
+@pytest.mark.parametrize("loosest", [0, 1, 5, KEPT - 1])
 def test_a_full_table_replaces_its_loosest_constraint_by_a_tighter_one(loosest):
     bs = [-0.5 - 0.01 * k for k in range(KEPT)]
     bs[loosest] = -1.0
@@ -75,13 +75,15 @@ def test_two_constraints_at_an_angle_meet_at_the_nearest_point():
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
-def test_a_command_faster_than_the_bound_is_cut_to_the_ball(axis):
+@pytest.mark.parametrize("speed", [1.0, 0.6])
+def test_a_command_faster_than_the_bound_is_cut_to_the_ball(axis, speed):
+    # twice the bound, or just 20 % above it
     u = np.zeros(3)
-    u[axis] = 1.0
+    u[axis] = speed
     rows, count = _rows()
     vx, vy, vz, active = safe_command(*u, rows, count, 0.5)
     assert active
-    assert (vx, vy, vz) == pytest.approx(0.5 * u, abs=1e-12)
+    assert (vx, vy, vz) == pytest.approx(0.5 * u / speed, abs=1e-12)
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
@@ -103,19 +105,61 @@ def test_a_table_reused_for_the_next_follower_gives_what_a_fresh_one_gives():
     assert again == first
 
 
+@pytest.mark.parametrize(
+    ("towards", "across"),
+    [
+        ((0.6, 0.8, 0.0), (0.8, -0.6, 0.0)),
+        ((0.8, 0.0, 0.6), (-0.6, 0.0, 0.8)),
+        ((0.0, 0.6, 0.8), (0.0, 0.8, -0.6)),
+    ],
+)
+@pytest.mark.parametrize("slack", [False, True], ids=["alone", "with a slack constraint"])
+def test_an_agent_at_exactly_the_distance_d_stops_only_the_approach(towards, across, slack):
+    # an agent at D along the unit n (b = 0, a = -n): u0 = 0.5 n + 0.3 t loses its part along
+    # n and keeps its part 0.3 t across it (the constraint holds with equality, up to
+    # rounding); t . u >= -0.1 beside it holds with slack 0.4 and changes nothing
+    constraints = [(tuple(-c for c in towards), 0.0)] + [(across, -0.1)] * slack
+    rows, count = _rows(*constraints)
+    u0 = 0.5 * np.array(towards) + 0.3 * np.array(across)
+    v = safe_command(*u0, rows, count, 1.0)
+    assert v[3]
+    assert v[:3] == pytest.approx(0.3 * np.array(across), abs=1e-9)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_slow_command_breaking_a_constraint_is_moved_onto_it(axis):
+    # u . e_axis >= 0.1 broken by u0 = -0.2 e_axis, well within |u| <= 1: u = 0.1 e_axis
+    e = np.eye(3)[axis]
+    rows, count = _rows((tuple(e), 0.1))
+    v = safe_command(*(-0.2 * e), rows, count, 1.0)
+    assert v[3]
+    assert v[:3] == pytest.approx(0.1 * e, abs=1e-12)
+
+
+def test_a_constraint_met_with_slack_stays_untouched_while_the_ball_cuts_the_command():
+    # uz >= -0.1 holds at every point of the cut (0.5, 0, 0) of u0 = (1, 0, 0) to |u| <= 0.5
+    rows, count = _rows(((0.0, 0.0, 1.0), -0.1))
+    v = safe_command(1.0, 0.0, 0.0, rows, count, 0.5)
+    assert v[3]
+    assert v[:3] == pytest.approx((0.5, 0.0, 0.0), abs=1e-12)
+
+
 E = (0.0, 0.6, 0.8)
 
 
-def test_conflicting_constraints_scale_the_command_until_those_with_b_at_most_0_hold():
+@pytest.mark.parametrize(
+    ("e", "across"), [(E, (0.3, 0.0, 0.0)), ((-0.8, 0.0, 0.6), (0.0, 0.3, 0.0))]
+)
+def test_conflicting_constraints_scale_the_command_until_those_with_b_at_most_0_hold(e, across):
     # e . u <= 0.2 (b = -0.2, kept by scaling) and e . u >= 0.4 (b = 0.4, a leader coming
-    # closer) cannot both hold: the projections end on the second, u = 0.4 e + (0.3, 0, 0),
+    # closer) cannot both hold: the projections end on the second, u = 0.4 e + across,
     # which is scaled by 0.2 / 0.4
-    minus_e = tuple(-c for c in E)
-    rows, count = _rows((minus_e, -0.2), (E, 0.4))
-    u0 = np.array([0.3, 0.0, 0.0]) + 0.5 * np.array(E)
+    minus_e = tuple(-c for c in e)
+    rows, count = _rows((minus_e, -0.2), (e, 0.4))
+    u0 = np.array(across) + 0.5 * np.array(e)
     v = safe_command(*u0, rows, count, 1.0)
     assert v[3]
-    assert v[:3] == pytest.approx(0.5 * (np.array([0.3, 0.0, 0.0]) + 0.4 * np.array(E)), abs=1e-9)
+    assert v[:3] == pytest.approx(0.5 * (np.array(across) + 0.4 * np.array(e)), abs=1e-9)
 
 
 def test_conflicting_constraints_with_b_above_0_are_left_unscaled():

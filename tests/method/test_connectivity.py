@@ -38,7 +38,7 @@ def _search(pos, exists=None):
     n_agents = len(pos)
     table = parameter_table([FOLLOWER] * (n_agents - 1))
     visited = np.zeros(n_agents, dtype=np.bool_)
-    queue = np.zeros(n_agents, dtype=np.int64)
+    queue = np.full(n_agents, n_agents - 1, dtype=np.int64)  # work space left dirty
     parent = np.zeros(n_agents, dtype=np.int64)
     exists = np.ones(n_agents, dtype=np.bool_) if exists is None else exists
     whole = leader_semi_connected_tree(table, pos, visited, queue, parent, exists)
@@ -82,6 +82,16 @@ def test_the_children_of_a_tree_in_compressed_rows():
     tree_children(parent, child_start, child_items)
     np.testing.assert_array_equal(child_start, [0, 2, 4, 4, 5, 5, 5])
     np.testing.assert_array_equal(child_items, [1, 2, 3, 4, 5])
+
+
+def test_the_children_of_a_forest_leave_out_the_followers_without_a_parent():
+    #   0 -> 3;  3 -> 2;  1 has no parent (not reached)
+    parent = np.array([-1, -1, 3, 0])
+    child_start = np.full(5, 99, dtype=np.int64)
+    child_items = np.full(4, 99, dtype=np.int64)
+    tree_children(parent, child_start, child_items)
+    np.testing.assert_array_equal(child_start, [0, 1, 1, 1, 2])
+    np.testing.assert_array_equal(child_items[:2], [3, 2])
 
 
 def _certificate(pos):

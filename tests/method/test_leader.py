@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -28,6 +30,12 @@ def test_segments_hold_each_velocity_until_its_time_then_stop():
     assert sn.from_segments((0, 0, 0), 1.0, []).max_speed == 0.0
 
 
+def test_a_leader_path_cannot_be_changed_once_made():
+    path = sn.from_segments((1.0, 2.0, 3.0), 2.0, [(1.5, (3, 0, 4))])
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        path.position = np.zeros(3)
+
+
 def test_waypoints_become_segments_at_the_given_speed():
     path = sn.from_waypoints((0.0, 0.0, 0.0), 0.5, [(3, 4, 0), (3, 4, 0), (3, 4, 2)])
     np.testing.assert_allclose(path.until, [10.0, 14.0])
@@ -46,6 +54,11 @@ def test_waypoints_become_segments_at_the_given_speed():
             [(1.0, (1, 0, 0)), (3.0, (0, 1, 0)), (3.0, (0, 0, 1))],
             "segments[3].until",
             "must be later than the previous segment's (3 <= 3)",
+        ),
+        (
+            [(2.0, (1, 0, 0)), (1.5, (0, 1, 0))],
+            "segments[2].until",
+            "must be later than the previous segment's (1.5 <= 2)",
         ),
     ],
 )

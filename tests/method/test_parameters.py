@@ -18,6 +18,7 @@ from swarmnav.method.parameters import (
     PARAMETER_NAMES,
     Follower,
     leader_speed_bound,
+    parameter_problem,
     parameter_table,
     table_accel_sup,
 )
@@ -169,6 +170,40 @@ def test_leader_bound_is_min_of_V() -> None:
     fast = Follower(20.0, 10.0, 5.0, 1.0, 0.3, 100.0, 0.0, 0.0)  # V = U = 0.3
     assert leader_speed_bound([*followers, fast]) == 0.3
     assert leader_speed_bound([followers[2]]) == pytest.approx(0.6703465, abs=1e-7)
+
+
+@pytest.mark.parametrize(
+    ("equal", "message"),
+    [
+        ({"min_radius": 4.0}, "min_radius: must be smaller than inner_radius (4 >= 4)"),
+        ({"inner_radius": 7.0}, "inner_radius: must be smaller than outer_radius (7 >= 7)"),
+        ({"outer_radius": 9.0}, "outer_radius: must be smaller than sensing_radius (9 >= 9)"),
+    ],
+)
+def test_equal_radii_are_refused(equal, message) -> None:
+    # the radii are strictly ordered, min < inner < outer < sensing (follower 1: 2, 4, 7, 9 m)
+    with pytest.raises(ParameterError) as info:
+        Follower(**{**table_1_row(1), **equal})
+    assert str(info.value) == message
+
+
+def test_the_first_follower_breaking_a_rule_is_the_one_named() -> None:
+    # followers 2 and 3 (rows 1 and 2) both break a rule: row 1 is reported, with its rule
+    columns = {name: np.array(TABLE_1[name][:3], dtype=float) for name in PARAMETER_NAMES}
+    columns["k"][1:] = (1.5, -2.0)
+    assert parameter_problem(columns) == (1, "k", "must satisfy |k| <= 1 (got 1.5)")
+
+
+def test_a_min_radius_of_zero_is_refused() -> None:
+    with pytest.raises(ParameterError) as info:
+        Follower(**{**table_1_row(1), "min_radius": 0.0})
+    assert str(info.value) == "min_radius: must be > 0 (got 0)"
+
+
+def test_a_trusted_follower_holds_the_values_given() -> None:
+    values = table_1_row(3)
+    trusted = Follower.trusted(values)
+    assert trusted.as_dict() == values and trusted == Follower(**values)
 
 
 def test_leader_bound_needs_followers() -> None:

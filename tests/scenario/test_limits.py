@@ -5,6 +5,7 @@ boundary and accepted on the other."""
 from __future__ import annotations
 
 import math
+import sys
 import warnings
 from typing import Any
 
@@ -106,8 +107,36 @@ def test_radii_at_the_bottom_of_floating_point() -> None:
     assert accepted.gains.h == pytest.approx(1e-300)
 
 
+def test_a_gain_of_exactly_the_smallest_normal_float_is_accepted() -> None:
+    # radii 6, 5, 2, 1 times the smallest normal float: h = min(rho - rho', rho'' - rho''')
+    # is that float exactly, normal, so accepted (A = 100 keeps V**2 and the band gain normal)
+    tiny = sys.float_info.min
+    radii = [6.0 * tiny, 5.0 * tiny, 2.0 * tiny, tiny]
+    names = ["sensing_radius", "outer_radius", "inner_radius", "min_radius"]
+    accepted = follower(**dict(zip(names, radii, strict=True)), max_accel=100.0)
+    assert accepted.gains.h == tiny
+
+
+def test_a_band_gain_that_overflows_is_refused() -> None:
+    # rho'' - rho''' = 1e-300 m, and the band rho' - rho'' = w a few times the smallest normal
+    # float: with U**2 = 10 tiny and A = 100, w A / (2 sqrt(9 + 2 sqrt6) U**2) > 1, so l = 1
+    # and the band gain is 2 / w: above 1 / tiny at w = 1.5 tiny, below it at w = 2.5 tiny
+    tiny = sys.float_info.min
+    radii = {"sensing_radius": 3e-300, "inner_radius": 2e-300, "min_radius": 1e-300}
+    limits = {"max_speed": math.sqrt(10.0 * tiny), "max_accel": 100.0, **radii}
+    rule = refused_follower(outer_radius=2e-300 + 1.5 * tiny, **limits)
+    assert rule == "inner_radius: too large, the band gain 2 l / (rho' - rho'') overflows"
+    accepted = follower(outer_radius=2e-300 + 2.5 * tiny, **limits)
+    assert accepted.gains.l == 1.0
+
+
 def test_radii_speeds_and_accelerations_have_a_ceiling() -> None:
     assert refused_follower(sensing_radius=2 * MAX_SCALE).startswith("sensing_radius: too large")
     assert refused_follower(max_speed=2 * MAX_SCALE).startswith("max_speed: too large")
     assert refused_follower(max_accel=2 * MAX_SCALE).startswith("max_accel: too large")
     assert follower(sensing_radius=MAX_SCALE).sensing_radius == MAX_SCALE
+    # the README's ceiling, 10^15, is accepted; the next float above it is not
+    assert follower(max_speed=1e15).max_speed == 1e15
+    assert refused_follower(max_speed=math.nextafter(1e15, math.inf)).startswith(
+        "max_speed: too large"
+    )
