@@ -1,6 +1,6 @@
 """The mutation score per module of a cosmic-ray session (``make mutate`` prints it).
 
-Usage: ``python mutation/score.py SESSION.sqlite [--survivors FILE] [--equivalent TOML]``.
+Usage: ``python mutation/score.py SESSION.sqlite [--survivors FILE] [--equivalent TOML] [--reset]``.
 A mutant is killed when a test failed or it ran past the timeout. Skipped mutants do not
 count: the operators left out in ``mutation/cosmic-ray.toml``, and the compile flags of
 ``@njit(...)`` lines (:func:`compile_flag`; ``mutation/filter_flags.py`` skips them before a
@@ -9,7 +9,8 @@ equivalent when ``mutation/equivalent.toml`` lists it (by module and the strippe
 the diff's removed and added line, so an entry outlives line shifts) or its diff is empty
 (the mutated number prints as the original). Prints per module the killed, the mutants, the
 judged equivalent, killed/mutants and killed/(mutants - equivalent); ``--survivors`` writes
-the diff of each survivor not judged equivalent to FILE.
+the diff of each survivor not judged equivalent to FILE; ``--reset`` deletes their results, so
+that ``MUTATE_RESUME=1`` tests them again.
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 QUERY = """
-SELECT s.module_path, s.operator_name, s.start_pos_row, r.worker_outcome, r.test_outcome, r.diff
+SELECT s.module_path, s.operator_name, s.start_pos_row, r.worker_outcome, r.test_outcome, r.diff,
+    s.job_id
 FROM mutation_specs AS s LEFT JOIN work_results AS r ON s.job_id = r.job_id
 """
 
@@ -66,10 +68,10 @@ class Sources:
 
 def tally(rows, equivalent: set, sources: Sources):
     """Counters of killed, mutants, equivalent and pending per module, and the survivors not
-    judged equivalent as ``(module, line, operator, worker, diff)``."""
+    judged equivalent as ``(module, line, operator, worker, diff, job_id)``."""
     killed, total, judged, pending = Counter(), Counter(), Counter(), Counter()
     survivors = []
-    for module, operator, line, worker, test, diff in rows:
+    for module, operator, line, worker, test, diff, job in rows:
         removed, added = changed_lines(diff or "")
         if worker == "SKIPPED" or compile_flag(removed if diff else sources.line(module, line)):
             continue
@@ -82,7 +84,7 @@ def tally(rows, equivalent: set, sources: Sources):
         elif (not removed and not added) or (module, removed, added) in equivalent:
             judged[module] += 1
         else:
-            survivors.append((module, line, operator, worker, diff or ""))
+            survivors.append((module, line, operator, worker, diff or "", job))
     return killed, total, judged, pending, survivors
 
 
@@ -107,18 +109,31 @@ def main() -> None:
     parser.add_argument("--survivors", help="write the diffs of survivors not judged equivalent")
     parser.add_argument("--equivalent", type=Path, default=ROOT / "mutation" / "equivalent.toml")
     parser.add_argument("--root", type=Path, default=ROOT, help="where the mutated sources are")
+    parser.add_argument(
+        "--reset",
+        action="store_true",
+        help="forget the results of survivors not judged equivalent, so that the next"
+        " MUTATE_RESUME=1 run tests them again with the current tests",
+    )
     args = parser.parse_args()
-    connection = sqlite3.connect(f"file:{args.session}?mode=ro", uri=True)
+    connection = sqlite3.connect(
+        args.session if args.reset else f"file:{args.session}?mode=ro", uri=True
+    )
     rows = connection.execute(QUERY).fetchall()
-    connection.close()
     killed, total, judged, pending, survivors = tally(
         rows, load_equivalent(args.equivalent), Sources(args.root)
     )
     report(killed, total, judged, pending)
     if args.survivors:
         with open(args.survivors, "w", encoding="utf-8") as out:
-            for module, line, operator, worker, diff in sorted(survivors):
+            for module, line, operator, worker, diff, _ in sorted(survivors):
                 out.write(f"# {module}:{line} {operator} ({worker})\n{diff}\n")
+    if args.reset:
+        jobs = [(job,) for *_, job in survivors]
+        connection.executemany("DELETE FROM work_results WHERE job_id = ?", jobs)
+        connection.commit()
+        print(f"reset {len(jobs)} survivors")
+    connection.close()
 
 
 if __name__ == "__main__":

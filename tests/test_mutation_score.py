@@ -80,3 +80,21 @@ def test_score_counts_killed_equivalent_flags_and_pending(tmp_path):
     written = survivors.read_text()
     assert written.count(f"# {MODULE}:5") == 1
     assert "+    return x + 1 if x > 0 else x" in written
+
+
+def test_reset_forgets_only_the_true_survivors(tmp_path):
+    (tmp_path / "src" / "pkg").mkdir(parents=True)
+    (tmp_path / MODULE).write_text(SOURCE)
+    (tmp_path / "equivalent.toml").write_text(EQUIVALENT)
+    session = tmp_path / "session.sqlite"
+    _session(session)
+    subprocess.run(
+        [sys.executable, str(ROOT / "mutation" / "score.py"), str(session), "--reset",
+         "--equivalent", str(tmp_path / "equivalent.toml"), "--root", str(tmp_path)],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    db = sqlite3.connect(session)
+    kept = {int(job) for (job,) in db.execute("SELECT job_id FROM work_results")}
+    db.close()
+    # Job 3 (the survivor not judged equivalent) is to be tested again; the rest keep theirs.
+    assert kept == {0, 1, 2, 4, 5, 7}
