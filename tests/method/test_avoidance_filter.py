@@ -93,6 +93,26 @@ def test_an_agent_or_obstacle_at_exactly_the_reach_constrains_nothing():
     assert tuple(rows[0, :4]) == (0.0, 0.0, 1.0, -2.0 * (1.25 - 0.5))
 
 
+def test_an_obstacle_at_exactly_the_sensing_radius_is_sensed():
+    # the plane z = 0 is 1.25 m below the follower: sensed within rho = 1.25 m, not 1.2 m
+    plane = obstacle_row(Obstacle("plane", {"point": (0.0, 0.0, 0.0), "normal": (0.0, 0.0, 1.0)}))
+    rows = np.zeros((CONSTRAINTS, 7))
+    assert add_obstacle_constraints(rows, 0, plane[None], 0.0, 0.0, 1.25, 1.2, 1.5, 0.5, 2.0) == 0
+    assert add_obstacle_constraints(rows, 0, plane[None], 0.0, 0.0, 1.25, 1.25, 1.5, 0.5, 2.0) == 1
+    assert tuple(rows[0, :4]) == (0.0, 0.0, 1.0, -2.0 * (1.25 - 0.5))
+
+
+def test_an_obstacle_out_of_sight_does_not_hide_the_ones_after_it():
+    # a sphere 5 m away (beyond rho = 2 m) listed before the plane 1.25 m below
+    far = obstacle_row(Obstacle("sphere", {"center": (6.0, 0.0, 1.25), "radius": 1.0}))
+    plane = obstacle_row(Obstacle("plane", {"point": (0.0, 0.0, 0.0), "normal": (0.0, 0.0, 1.0)}))
+    rows = np.zeros((CONSTRAINTS, 7))
+    count = add_obstacle_constraints(rows, 0, np.stack([far, plane]), 0.0, 0.0, 1.25, 2.0, 1.5,
+                                     0.5, 2.0)  # fmt: skip
+    assert count == 1
+    assert tuple(rows[0, :4]) == (0.0, 0.0, 1.0, -2.0 * (1.25 - 0.5))
+
+
 SHAPES = {
     "plane": {"point": (0.0, 0.0, -1.0), "normal": (0.0, 0.0, 1.0)},
     "sphere": {"center": (0.0, 0.0, -3.0), "radius": 2.0},

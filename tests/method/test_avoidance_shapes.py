@@ -114,6 +114,14 @@ def test_a_tilted_cylinder():
     got = _distance("cylinder", (0.0, 4.6, 2.8), base=(0.0, 0.0, 0.0), axis=(0.0, 0.6, 0.8),
                     radius=1.0, height=10.0)  # fmt: skip
     assert got == pytest.approx((1.0, 0.0, 0.8, -0.6))
+    # 12 m up the axis, 2 m beyond the top cap: the normal is the axis itself
+    got = _distance("cylinder", (0.0, 7.2, 9.6), base=(0.0, 0.0, 0.0), axis=(0.0, 0.6, 0.8),
+                    radius=1.0, height=10.0)  # fmt: skip
+    assert got == pytest.approx((2.0, 0.0, 0.6, 0.8))
+    # 1 m below the base of a cylinder lying along -x, within its radius: the normal is +x
+    got = _distance("cylinder", (1.0, 0.5, 0.0), base=(0.0, 0.0, 0.0), axis=(-1.0, 0.0, 0.0),
+                    radius=1.0, height=10.0)  # fmt: skip
+    assert got == pytest.approx((1.0, 1.0, 0.0, 0.0))
 
 
 @pytest.mark.parametrize(
@@ -125,6 +133,7 @@ def test_a_tilted_cylinder():
         (0.6, 0.0, 0.8),
         (0.96, 0.28, 0.0),
         (-1.0, 0.0, 0.0),
+        (12.0 / 13.0, 4.0 / 13.0, 3.0 / 13.0),  # mostly along x, and off every plane of axes
     ],
 )
 def test_on_the_axis_the_normal_is_a_unit_vector_across_it(axis):

@@ -48,6 +48,25 @@ def test_a_full_table_replaces_its_loosest_constraint_by_a_tighter_one(loosest):
     np.testing.assert_array_equal(rows[loosest, :3], [1.0, 0.0, 0.0])
 
 
+def test_a_full_table_keeps_its_constraints_against_one_only_as_tight():
+    # "if tighter": a constraint with the loosest b, in another direction, changes nothing
+    bs = [-0.5 - 0.01 * k for k in range(KEPT)]
+    rows, count = _rows(*[((0.0, 0.0, 1.0), b) for b in bs])
+    kept = rows.copy()
+    assert add_constraint(rows, count, 1.0, 0.0, 0.0, min(bs)) == KEPT
+    np.testing.assert_array_equal(rows, kept)
+
+
+def test_of_equally_loose_constraints_the_first_is_replaced():
+    # rows 3 and 7 share the loosest b = -1: the tighter newcomer takes row 3, row 7 stays
+    bs = [-0.5 - 0.01 * k for k in range(KEPT)]
+    bs[3] = bs[7] = -1.0
+    rows, count = _rows(*[((0.0, 0.0, 1.0), b) for b in bs])
+    add_constraint(rows, count, 1.0, 0.0, 0.0, -0.2)
+    np.testing.assert_array_equal(rows[3, :4], [1.0, 0.0, 0.0, -0.2])
+    np.testing.assert_array_equal(rows[7, :4], [0.0, 0.0, 1.0, -1.0])
+
+
 def test_a_twenty_fifth_constraint_drops_the_loosest_even_if_it_binds():
     # ux <= 0.35 binds u0 = (0.5, 0, 0) but is the loosest (b = -0.35); the 24 tighter ones
     # (uz >= -0.1) do not bind, so once it is dropped u0 passes unchanged
@@ -72,6 +91,53 @@ def test_two_constraints_at_an_angle_meet_at_the_nearest_point():
     lam = 0.1 / 1.48
     expected = [lam * (p + q) for p, q in zip(A1, A2, strict=True)]
     assert (vx, vy, vz) == pytest.approx(expected, abs=1e-9)
+
+
+def test_a_command_on_a_constraints_plane_or_on_the_ball_is_returned_bit_for_bit():
+    # u0 . (1, 0, 0) = 0.2 = b exactly, and |u0| = U exactly: every constraint is met
+    rows, count = _rows(((1.0, 0.0, 0.0), 0.2))
+    assert safe_command(0.2, 0.1, 0.0, rows, count, 1.0) == (0.2, 0.1, 0.0, False)
+    rows, count = _rows()
+    assert safe_command(0.0, 0.6, 0.0, rows, count, 0.6) == (0.0, 0.6, 0.0, False)
+
+
+@pytest.mark.parametrize(("excess", "cut"), [(0.75e-12, False), (1.25e-12, True)])
+def test_the_ball_is_met_within_a_relative_two_feasible_of_its_square(excess, cut):
+    # |u0|^2 = (1 + excess)^2 U^2 against U^2 (1 + 2e-12): 1.5e-12 is within, 2.5e-12 beyond
+    rows, count = _rows()
+    v = safe_command(1.0 + excess, 0.0, 0.0, rows, count, 1.0)
+    assert v == ((1.0, 0.0, 0.0, True) if cut else (1.0 + excess, 0.0, 0.0, False))
+
+
+def test_a_command_breaking_a_constraint_off_the_axes_is_moved_onto_it():
+    # a = (0.8, 0.6, 0), b = 0.35 and u0 = (0, 0.5, 0): a . u0 = 0.3, short by 0.05 along a
+    rows, count = _rows(((0.8, 0.6, 0.0), 0.35))
+    v = safe_command(0.0, 0.5, 0.0, rows, count, 1.0)
+    assert v[3]
+    assert v[:3] == pytest.approx((0.04, 0.53, 0.0), abs=1e-12)
+
+
+WEDGE = ((3.0 / math.sqrt(10.0), 1.0 / math.sqrt(10.0), 0.0),
+         (-3.0 / math.sqrt(10.0), 1.0 / math.sqrt(10.0), 0.0))  # fmt: skip
+"""Two planes through the z axis at an angle whose cosine is 0.8: u . a >= 0 for both
+keeps a wedge of half-angle atan(1/3) about +y, and each sweep of the projections shrinks
+the distance to its edge by about 0.8^2."""
+
+
+@pytest.mark.parametrize(
+    ("back", "solved"), [(0.45, True), (0.75, False)], ids=["60 sweeps", "61 sweeps"]
+)
+@pytest.mark.parametrize("scale", [1.0, 4.0])
+def test_the_projections_give_up_after_60_sweeps(back, solved, scale):
+    # from u0 = (0, -back, 0.3) behind the wedge the nearest point is its edge's (0, 0, 0.3);
+    # the projections meet the tolerance FEASIBLE max(U, 1) on their 60th sweep from
+    # back = 0.45 m/s, on the 61st from 0.75 m/s, which is then the 60th iterate scaled
+    # towards 0 until both b = 0 constraints hold: 0. Scaled by 4, command and bound alike,
+    # every iterate and the tolerance scale exactly, and so does the answer.
+    rows, count = _rows((WEDGE[0], 0.0), (WEDGE[1], 0.0))
+    v = safe_command(0.0, -back * scale, 0.3 * scale, rows, count, scale)
+    assert v[3]
+    assert v[:3] == pytest.approx((0.0, 0.0, 0.3 * scale if solved else 0.0), abs=1e-9)
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
