@@ -37,7 +37,8 @@ def test_a_leader_path_cannot_be_changed_once_made():
 
 
 def test_waypoints_become_segments_at_the_given_speed():
-    path = sn.from_waypoints((0.0, 0.0, 0.0), 0.5, [(3, 4, 0), (3, 4, 0), (3, 4, 2)])
+    path = sn.from_waypoints((1.0, -1.0, 2.0), 0.5, [(4, 3, 2), (4, 3, 2), (4, 3, 4)])
+    np.testing.assert_array_equal(path.position, [1.0, -1.0, 2.0])  # it starts at the start
     np.testing.assert_allclose(path.until, [10.0, 14.0])
     np.testing.assert_allclose(path.velocity, [[0.3, 0.4, 0.0], [0.0, 0.0, 0.5]])
     still = sn.from_waypoints((1, 1, 1), 1.0, [])
