@@ -23,11 +23,13 @@ def test_a_tilted_plane_off_the_origin():
     assert got == pytest.approx((11.0 / 3.0, 1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0))
 
 
-def test_a_sphere_off_the_origin():
+@pytest.mark.parametrize("direction", [(0.6, 0.0, 0.8), (0.48, 0.6, 0.64), (0.0, -0.6, 0.8)])
+def test_a_sphere_off_the_origin(direction):
+    # 2 m from the centre along a unit direction: 1.5 m outside, the normal that direction
     centre = np.array([1.0, -2.0, 3.0])
-    got = _distance("sphere", centre + 2.0 * np.array([0.6, 0.0, 0.8]), center=tuple(centre),
+    got = _distance("sphere", centre + 2.0 * np.array(direction), center=tuple(centre),
                     radius=0.5)  # fmt: skip
-    assert got == pytest.approx((1.5, 0.6, 0.0, 0.8))
+    assert got == pytest.approx((1.5, *direction))
 
 
 def test_at_a_spheres_centre_the_normal_is_up():
