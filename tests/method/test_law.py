@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmnav.method import law_compiled
-from swarmnav.method.law import control_law, law_terms
+from swarmnav.method.law import SAME_PLACE, control_law, law_terms
 from swarmnav.method.parameters import (
     A_IN,
     A_OUT,
@@ -640,5 +640,7 @@ def test_a_target_closer_than_same_place_gives_no_radial_direction() -> None:
     assert kernel[:3] == (0.0, 0.0, 0.0)
     at = kernel_law(*kernel_args(parameter_table([f]), 1), law_compiled.SAME_PLACE, 0.0, 0.0, 0.0)
     assert at[:3] == (0.0, 0.0, 0.0)  # at SAME_PLACE exactly, too
+    at, _ = control_law(f, (SAME_PLACE, 0.0, 0.0), 0.0)
+    assert np.all(at == 0.0)  # and in the plain law
     outside, _ = control_law(f, 1e-140 * e, 0.0)
     assert np.linalg.norm(outside) == pytest.approx(f.gains.a_inner * 2.0, rel=1e-12)

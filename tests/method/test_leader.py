@@ -41,6 +41,9 @@ def test_waypoints_become_segments_at_the_given_speed():
     np.testing.assert_array_equal(path.position, [1.0, -1.0, 2.0])  # it starts at the start
     np.testing.assert_allclose(path.until, [10.0, 14.0])
     np.testing.assert_allclose(path.velocity, [[0.3, 0.4, 0.0], [0.0, 0.0, 0.5]])
+    short = sn.from_waypoints((0.0, 0.0, 0.0), 0.5, [(0.3, 0.4, 0.0)])  # a leg of 0.5 m
+    np.testing.assert_allclose(short.until, [1.0])
+    np.testing.assert_allclose(short.velocity, [[0.3, 0.4, 0.0]])
     still = sn.from_waypoints((1, 1, 1), 1.0, [])
     assert still.until.shape == (0,) and still.velocity.shape == (0, 3)
     np.testing.assert_array_equal(still.velocity_at(0.0), [0.0, 0.0, 0.0])

@@ -92,3 +92,15 @@ def test_a_step_leaving_onto_the_sphere_at_its_end_crosses_at_exactly_one():
     # from (-2.1, 0, 0) to (7, 0, 0) out of the sphere of 7 m: the root rounds to 1 + 2^-52,
     # and a fraction of the step is at most 1
     assert _both((-2.1, 0.0, 0.0), (7.0, 0.0, 0.0), 7.0) == (1.0, 1.0)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the parameter checks accept radii down to 1e-300 m, but the crossing quadratic "
+    "multiplies squares of lengths, which underflow below about 1e-78 m",
+)
+@pytest.mark.parametrize("scale", [1e-100, 1e-300])
+def test_a_follower_at_the_bottom_of_floating_point_times_its_crossings(scale):
+    # from 4 to 2 (times scale) through the sphere of 3: half way, as at any scale
+    d0, d1 = (4.0 * scale, 0.0, 0.0), (2.0 * scale, 0.0, 0.0)
+    assert _both(d0, d1, 3.0 * scale) == (pytest.approx(0.5), pytest.approx(0.5))

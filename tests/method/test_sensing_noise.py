@@ -1,5 +1,5 @@
-"""The draws of imperfect sensing: standard normal noise, dropouts at their probability, and
-each draw a function of (seed, tick, follower, agent) alone."""
+"""The draws of imperfect sensing: standard normal noise, dropouts at their probability, each
+draw a function of (seed, tick, follower, agent) alone, and the quiet test's strict bound."""
 
 from __future__ import annotations
 
@@ -97,3 +97,11 @@ def test_each_gaussian_is_box_muller_of_its_two_uniforms(draw):
         u1, u2 = uniform(*draw, 2 * c), uniform(*draw, 2 * c + 1)
         expected = math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
         assert gaussian(*draw, c) == pytest.approx(expected, rel=1e-15, abs=1e-300)
+
+
+@pytest.mark.parametrize("draw", [(0, 0, 0, 0), (7, 12345, 3, 9)])
+def test_a_draw_is_quiet_only_when_its_bound_is_strictly_below_the_size(draw):
+    # the bound is below the size when u1_x u1_y u1_z (streams 0, 2, 4) exceeds the threshold:
+    # at a threshold equal to that product the bound equals the size, not certainly below it
+    product = uniform(*draw, 0) * uniform(*draw, 2) * uniform(*draw, 4)
+    assert is_quiet(*draw, math.nextafter(product, 0.0)) and not is_quiet(*draw, product)
