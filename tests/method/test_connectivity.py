@@ -1,7 +1,7 @@
 """Leader semi-connectivity on hand-made swarms: the grid search along long chains (each
-link 5 m, sensing radius 6 m) on every axis and the diagonal, the children of a spanning
+link 5 m, sensing radius 6 m) on every axis and the diagonal, the child lists of a spanning
 tree, and the two certificates that spare a new search while every follower still senses its
-parent."""
+parent (or, for the moving one, can be given another outside its own subtree)."""
 
 from __future__ import annotations
 
@@ -9,13 +9,15 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from swarmnav.method.connectivity import (
     certificate_holds,
-    certificate_holds_moving,
+    certificate_repaired,
     leader_semi_connected_grid,
     leader_semi_connected_tree,
-    tree_children,
+    link_tree,
 )
 from swarmnav.method.parameters import Follower, parameter_table
 
@@ -74,69 +76,143 @@ def test_a_follower_that_does_not_exist_cuts_the_chain_through_it():
     assert parent[4] == -1
 
 
-def test_the_children_of_a_tree_in_compressed_rows():
+def _children(links, j):
+    """Agent ``j``'s children, in the order of its child list."""
+    found, c = [], links[0, j]
+    while c >= 0:
+        found.append(int(c))
+        c = links[1, c]
+    return found
+
+
+def _assert_linked(parent, links):
+    """Every agent's child list holds exactly the agents whose parent it is, and each
+    previous-sibling entry points back."""
+    for j in range(len(parent)):
+        assert sorted(_children(links, j)) == np.flatnonzero(parent == j).tolist()
+        for c in _children(links, j):
+            after = links[1, c]
+            assert after < 0 or links[2, after] == c
+
+
+def test_the_child_lists_of_a_tree():
     #   0 -> 1, 2;  1 -> 3, 4;  3 -> 5
     parent = np.array([-1, 0, 0, 1, 1, 3])
-    child_start = np.full(7, 99, dtype=np.int64)
-    child_items = np.full(5, 99, dtype=np.int64)
-    tree_children(parent, child_start, child_items)
-    np.testing.assert_array_equal(child_start, [0, 2, 4, 4, 5, 5, 5])
-    np.testing.assert_array_equal(child_items, [1, 2, 3, 4, 5])
+    links = np.full((3, 6), 99, dtype=np.int64)
+    assert link_tree(parent, links) == 5
+    assert [_children(links, j) for j in range(6)] == [[1, 2], [3, 4], [], [5], [], []]
+    np.testing.assert_array_equal(links[2], [-1, -1, 1, -1, 3, -1])
 
 
-def test_the_children_of_a_forest_leave_out_the_followers_without_a_parent():
+def test_the_child_lists_of_a_forest_leave_out_the_followers_without_a_parent():
     #   0 -> 3;  3 -> 2;  1 has no parent (not reached)
     parent = np.array([-1, -1, 3, 0])
-    child_start = np.full(5, 99, dtype=np.int64)
-    child_items = np.full(4, 99, dtype=np.int64)
-    tree_children(parent, child_start, child_items)
-    np.testing.assert_array_equal(child_start, [0, 1, 1, 1, 2])
-    np.testing.assert_array_equal(child_items[:2], [3, 2])
+    links = np.full((3, 4), 99, dtype=np.int64)
+    assert link_tree(parent, links) == 2
+    assert [_children(links, j) for j in range(4)] == [[3], [], [], [2]]
 
 
 def _certificate(pos):
-    """A chain's spanning tree from a search and its children."""
+    """A chain's spanning tree from a search and its child lists."""
     table, whole, _, parent = _search(pos)
     assert whole
-    child_start = np.zeros(len(pos) + 1, dtype=np.int64)
-    child_items = np.zeros(len(pos), dtype=np.int64)
-    tree_children(parent, child_start, child_items)
-    return table, parent, child_start, child_items
+    links = np.zeros((3, len(pos)), dtype=np.int64)
+    link_tree(parent, links)
+    return table, parent, links
+
+
+def _repaired(table, pos, parent, links, movers, target=None):
+    target = np.zeros(len(pos), dtype=np.int64) if target is None else target
+    exists = np.ones(len(pos), dtype=np.bool_)
+    return certificate_repaired(table, pos, parent, links, movers, len(movers), target, exists)
 
 
 def test_the_moving_certificate_holds_while_every_link_with_a_mover_holds():
     pos = _chain(10, DIRECTIONS["y"])
-    table, parent, child_start, child_items = _certificate(pos)
-    everyone = np.arange(11)
-    for movers in (np.array([0]), everyone):
-        assert certificate_holds_moving(
-            table, pos, parent, child_start, child_items, movers, len(movers), 10
-        )
-    # the tree must span every follower in the graph
-    assert not certificate_holds_moving(
-        table, pos, parent, child_start, child_items, everyone, 11, 11
-    )
+    table, parent, links = _certificate(pos)
+    before = parent.copy()
+    for movers in (np.array([0]), np.arange(11)):
+        assert _repaired(table, pos, parent, links, movers)
+    np.testing.assert_array_equal(parent, before)
 
 
-def test_the_moving_certificate_fails_when_a_mover_leaves_its_parent_or_child():
+def test_the_moving_certificate_fails_when_a_mover_leaves_the_chain():
     pos = _chain(10, DIRECTIONS["y"])
-    table, parent, child_start, child_items = _certificate(pos)
+    table, parent, links = _certificate(pos)
     last = pos.copy()
-    last[10, 0] += 4.0  # the end of the chain (a leaf) 6.4 m from follower 9
-    movers = np.array([0, 10])
-    assert not certificate_holds_moving(
-        table, last, parent, child_start, child_items, movers, 2, 10
-    )
+    last[10, 0] += 4.0  # the end of the chain (a leaf) 6.4 m from follower 9, the only link
+    assert not _repaired(table, last, parent, links, np.array([0, 10]))
+    table, parent, links = _certificate(pos)
     middle = pos.copy()
-    middle[5:, 0] += 4.0  # 5 and everything after it, moved together: only 4 -> 5 breaks
-    for movers in (np.array([0, 4]), np.array([0, 5])):
-        assert not certificate_holds_moving(
-            table, middle, parent, child_start, child_items, movers, 2, 10
-        )
+    middle[5:, 0] += 4.0  # 5 and everything after it, moved together: only 4 -> 5 breaks,
+    for movers in (np.array([0, 4]), np.array([0, 5])):  # and 5's subtree cannot help it
+        table, parent, links = _certificate(pos)
+        assert not _repaired(table, middle, parent, links, movers)
     # a break between two agents neither of which moved is not looked at
-    assert certificate_holds_moving(
-        table, middle, parent, child_start, child_items, np.array([0, 8]), 2, 10
-    )
+    table, parent, links = _certificate(pos)
+    assert _repaired(table, middle, parent, links, np.array([0, 8]))
+
+
+def _fan():
+    """0 -> 1, 2;  1 -> 3;  2 -> 4 (sensing radius 6 m). Follower 3 is 4.47 m from 1, 5.10 m
+    from 2 and 2.83 m from 4."""
+    pos = np.array([[0, 0, 0], [0, 5, 0], [3, 4, 0], [2, 9, 0], [4, 7, 0]], dtype=float)
+    parent = np.array([-1, 0, 0, 1, 2])
+    links = np.zeros((3, 5), dtype=np.int64)
+    link_tree(parent, links)
+    moved = pos.copy()
+    moved[1] = [-3.0, 5.0, 0.0]  # 5.83 m from the leader, 6.40 m from its child 3
+    return parameter_table([FOLLOWER] * 4), moved, parent, links
+
+
+def test_a_broken_link_is_repaired_to_the_agent_with_the_most_room():
+    table, moved, parent, links = _fan()
+    assert _repaired(table, moved, parent, links, np.array([0, 1]))
+    np.testing.assert_array_equal(parent, [-1, 0, 0, 4, 2])  # 4: 36 - 8 m^2 of room
+    _assert_linked(parent, links)
+
+
+def test_a_follower_at_rest_is_given_a_parent_at_rest_first():
+    table, moved, parent, links = _fan()
+    target = np.array([-1, 0, -1, -1, 2])  # 2 and 3 at rest; 4 follows 2
+    assert _repaired(table, moved, parent, links, np.array([0, 1, 4]), target)
+    np.testing.assert_array_equal(parent, [-1, 0, 0, 2, 2])
+    _assert_linked(parent, links)
+
+
+def test_a_broken_link_is_not_repaired_into_the_followers_own_subtree():
+    table, moved, parent, links = _fan()
+    parent = np.array([-1, 0, 0, 1, 3])  # 4 now hangs off 3, and 2 is 7.1 m from 3
+    link_tree(parent, links)
+    moved[2] = [3.0, 2.0, 0.0]
+    assert not _repaired(table, moved, parent, links, np.array([0, 1, 2]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n_movers=st.integers(1, 30), step=st.floats(0.1, 3.0))
+def test_a_repaired_certificate_is_a_spanning_tree_of_sensed_links(seed, n_movers, step):
+    rng = np.random.default_rng(seed)
+    pos = np.vstack([[0.0, 0.0, 0.0], rng.uniform(-6.0, 6.0, size=(30, 3))])
+    table = parameter_table([FOLLOWER] * 30)
+    exists = np.ones(31, dtype=np.bool_)
+    visited, queue, parent = np.zeros(31, np.bool_), np.zeros(31, np.int64), np.zeros(31, np.int64)
+    assume(leader_semi_connected_tree(table, pos, visited, queue, parent, exists))
+    links = np.zeros((3, 31), dtype=np.int64)
+    link_tree(parent, links)
+    movers = np.unique(np.concatenate([[0], rng.choice(31, n_movers)]))
+    moved = pos.copy()
+    moved[movers] += rng.normal(0.0, step, size=(len(movers), 3))
+    target = np.where(np.isin(np.arange(31), movers), 0, -1)
+    held = certificate_repaired(table, moved, parent, links, movers, len(movers), target, exists)
+    if held:
+        assert certificate_holds(table, moved, parent, exists)
+        for i in range(1, 31):  # every follower's path up the tree ends at the leader
+            k, hops = i, 0
+            while k > 0 and hops <= 31:
+                k, hops = parent[k], hops + 1
+            assert k == 0
+        _assert_linked(parent, links)
+    assert held <= leader_semi_connected_grid(table, moved, visited, queue)
 
 
 def test_the_certificate_of_a_flight_checks_every_existing_follower():

@@ -79,16 +79,15 @@ def simulate(
         state.t_select[state.target >= 0] = 0.0
     total = scenario.steps
     scratch = _scratch(len(table))
-    sink = MemoryFrames() if frames_to is None else frames_to
+    n_frames = frames_between(0, total + 1, total, scenario.record_every)
+    sink = MemoryFrames(n_frames, len(table)) if frames_to is None else frames_to
     metrics: list[dict[str, np.ndarray]] = []
     tracker = MetricsTracker(table[:, RHO])
     begin, chunk, recorded = 0, 1000, 0
     most = max(1, CHUNK_FRAME_BYTES // frame_bytes(len(table), 1)) * scenario.record_every
     while begin <= total:
         end = min(total + 1, begin + min(chunk, most))
-        frames = _frame_buffers(
-            frames_between(begin, end, total, scenario.record_every), len(table)
-        )
+        frames = sink.buffers(frames_between(begin, end, total, scenario.record_every))
         tick = time.perf_counter()
         if isinstance(state, RobotState):
             threaded = use_threads(scenario.n) if parallel is None else parallel
@@ -186,7 +185,7 @@ def _advance(
 def _scratch(n_agents: int) -> tuple[np.ndarray, ...]:
     """Work arrays of target selection (earliest crossing, best candidate and its key, the
     followers touched this step and their count), then the spanning tree of the last
-    connectivity search (parent, and children as compressed rows; none yet), kept across
+    connectivity search (parent, and its child lists; none yet), kept across
     chunks so that a chunk does not start with a search of the whole swarm."""
     return (
         np.full(n_agents, np.inf),
@@ -195,8 +194,7 @@ def _scratch(n_agents: int) -> tuple[np.ndarray, ...]:
         np.zeros(n_agents, dtype=np.int64),
         np.zeros(1, dtype=np.int64),
         np.full(n_agents, -1, dtype=np.int64),
-        np.zeros(n_agents + 1, dtype=np.int64),
-        np.zeros(n_agents, dtype=np.int64),
+        np.full((3, n_agents), -1, dtype=np.int64),
     )
 
 
@@ -204,17 +202,6 @@ def _next_chunk(previous: int, done: int, elapsed: float) -> int:
     if elapsed <= 0.0:
         return previous * 4
     return int(min(max(done * CHUNK_SECONDS / elapsed, 100), previous * 8))
-
-
-def _frame_buffers(count: int, n_agents: int) -> tuple[np.ndarray, ...]:
-    return (
-        np.empty(count),
-        np.empty((count, n_agents, 3)),
-        np.empty((count, n_agents, 3)),
-        np.empty((count, n_agents)),
-        np.empty((count, n_agents)),
-        np.empty((count, n_agents)),
-    )
 
 
 def _collisions(scenario: Scenario, state: EngineState) -> dict[str, Violation | None]:

@@ -7,8 +7,9 @@ Per step ``s`` (time ``s * dt``):
 3. if the target tree is not whole (a follower without a target, or a link beyond its
    sensing radius), leader semi-connectivity is judged at this step: by the last search's
    spanning tree if every follower still senses its parent in it (only edges with a moving
-   end can have changed), else by a new search
-   (:mod:`swarmnav.method.connectivity`), so a break is timed to the step;
+   end can have changed), or can be given another parent it senses outside its own subtree,
+   else by a new search (:mod:`swarmnav.method.connectivity`), so a break is timed to the
+   step;
 4. a frame is recorded every ``record_every`` steps and at the last step;
 5. unless ``s`` is the last step, every agent moves by explicit Euler.
 
@@ -31,11 +32,7 @@ import types
 import numpy as np
 from numba import njit, prange
 
-from ..method.connectivity import (
-    certificate_holds_moving,
-    leader_semi_connected_tree,
-    tree_children,
-)
+from ..method.connectivity import certificate_repaired, leader_semi_connected_tree, link_tree
 from ..method.guarantees import ACCEL, DISTANCE, LIMIT, SPEED, VIOLATION_TOLERANCE
 from ..method.law_compiled import law_row
 from ..method.leader import leader_velocity
@@ -61,6 +58,15 @@ def _resting_followers(target):
             members[k] = i
             k += 1
     return members
+
+
+@njit(cache=True)
+def _followers_in(parent):
+    """How many followers the tree ``parent`` holds (those with a parent)."""
+    count = 0
+    for i in range(1, len(parent)):
+        count += parent[i] >= 0
+    return count
 
 
 @njit(cache=True)
@@ -371,7 +377,8 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     sensing graph was found not leader semi-connected, or inf)``.
 
     ``scratch`` holds the work arrays of target selection and, kept from chunk to chunk, the
-    last connectivity search's spanning tree (``parent``, ``child_start``, ``child_items``).
+    last connectivity search's spanning tree, as repaired since (``parent``, and its child
+    lists ``links``).
 
     ``state`` is ``(pos, prev_pos, vel, target, t_select, u_prime, traveled, gap)``, updated
     in place; ``leader`` is ``(until, velocity)``; ``settings`` is ``(bound, dt, seed,
@@ -397,7 +404,8 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
     everyone = np.ones(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
     selection, tree = scratch[:5], scratch[5:]
-    parent, child_start, child_items = tree
+    parent, links = tree
+    spanning = _followers_in(parent) == n_agents - 1
     movers = np.zeros(n_agents, dtype=np.int64)
     n_movers = _movers(target, movers)
     crossers = np.zeros(n_agents, dtype=np.int64)
@@ -430,12 +438,16 @@ def _advance(table, state, leader, settings, frames, monitors, first_time, first
         if (
             loose > 0
             and disconnected_at == math.inf
-            and not certificate_holds_moving(
-                table, pos, parent, child_start, child_items, movers, n_movers, len(pos) - 1
+            and not (
+                spanning
+                and certificate_repaired(
+                    table, pos, parent, links, movers, n_movers, target, everyone
+                )
             )
         ):
-            if leader_semi_connected_tree(table, pos, visited, queue, parent, everyone):
-                tree_children(parent, child_start, child_items)
+            spanning = leader_semi_connected_tree(table, pos, visited, queue, parent, everyone)
+            if spanning:
+                link_tree(parent, links)
             else:
                 disconnected_at = t
         is_frame = s % record_every == 0 or s == total_steps

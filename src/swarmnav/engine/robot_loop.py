@@ -33,11 +33,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..method.avoidance_compiled import safe_command
-from ..method.connectivity import (
-    certificate_holds_moving,
-    leader_semi_connected_tree,
-    tree_children,
-)
+from ..method.connectivity import certificate_repaired, leader_semi_connected_tree, link_tree
 from ..method.guarantees import ACCEL, DISTANCE, LIMIT, SPEED, VIOLATION_TOLERANCE
 from ..method.imperfections import (
     ACTUATION_IDEAL,
@@ -865,12 +861,10 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
     visited = np.zeros(n_agents, dtype=np.bool_)
     queue = np.zeros(n_agents, dtype=np.int64)
     parent = np.full(n_agents, -1, dtype=np.int64)
-    child_start = np.zeros(n_agents + 1, dtype=np.int64)
-    child_items = np.zeros(n_agents, dtype=np.int64)
+    links = np.full((3, n_agents), -1, dtype=np.int64)
     due_movers = np.zeros(n_agents, dtype=np.int64)
     tree_valid = False
     movers = _movers(target, exists, halted)
-    in_graph = exists[1:].sum()
     disconnected_at = math.inf
     written = 0
     has_faults = fault_step.max() >= step_begin
@@ -904,7 +898,6 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
             tree_valid = False
             resting = len(_resting_members(target, exists, halted))
             movers = _movers(target, exists, halted)
-            in_graph = exists[1:].sum()
             members = existing_agents(exists)
             built_cell, monitor_all = 0.0, True
         if avoid_on:  # what any follower may sense within the filter's reach is this near
@@ -978,13 +971,11 @@ def _advance(table, robot, leader, settings, frames, monitors, first_time, first
         searched = loose > 0 and disconnected_at == math.inf
         if searched and not (
             tree_valid
-            and certificate_holds_moving(
-                table, pos, parent, child_start, child_items, movers, len(movers), in_graph
-            )
+            and certificate_repaired(table, pos, parent, links, movers, len(movers), target, exists)
         ):
             tree_valid = leader_semi_connected_tree(table, pos, visited, queue, parent, exists)
             if tree_valid:
-                tree_children(parent, child_start, child_items)
+                link_tree(parent, links)
             else:
                 disconnected_at = t
         if s % record_every == 0 or s == total_steps:

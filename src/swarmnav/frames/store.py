@@ -18,26 +18,52 @@ _FRAME_SHAPES = {"times": (), "positions": (3,), "velocities": (3,)}
 
 
 class FrameSink(Protocol):
-    """Receives the frames of each chunk, in order, and hands back all of them."""
+    """Receives the frames of each chunk, in order, and hands back all of them. A chunk's
+    frames are written into :meth:`buffers`, then handed to :meth:`append`."""
+
+    def buffers(self, count: int) -> tuple[np.ndarray, ...]: ...
 
     def append(self, chunk: tuple[np.ndarray, ...]) -> None: ...
 
     def frames(self) -> dict[str, np.ndarray]: ...
 
 
-class MemoryFrames:
-    """Frames kept in memory and concatenated at the end."""
+def frame_buffers(count: int, n_agents: int) -> tuple[np.ndarray, ...]:
+    """Unfilled arrays for ``count`` frames of ``n_agents`` agents, in ``FRAME_FIELDS``
+    order."""
+    return (
+        np.empty(count),
+        np.empty((count, n_agents, 3)),
+        np.empty((count, n_agents, 3)),
+        np.empty((count, n_agents)),
+        np.empty((count, n_agents)),
+        np.empty((count, n_agents)),
+    )
 
-    def __init__(self) -> None:
-        self._chunks: list[tuple[np.ndarray, ...]] = []
+
+class MemoryFrames:
+    """Frames kept in memory, in arrays for the whole run (``n_frames`` frames of
+    ``n_agents`` agents) that each chunk is written into: nothing is copied at the end."""
+
+    def __init__(self, n_frames: int, n_agents: int) -> None:
+        self._arrays = frame_buffers(n_frames, n_agents)
+        self._filled = 0
+
+    def buffers(self, count: int) -> tuple[np.ndarray, ...]:
+        return tuple(a[self._filled : self._filled + count] for a in self._arrays)
 
     def append(self, chunk: tuple[np.ndarray, ...]) -> None:
-        self._chunks.append(chunk)
+        count = len(chunk[0])
+        for array, values in zip(self._arrays, chunk, strict=True):
+            target = array[self._filled : self._filled + count]
+            if not np.shares_memory(target, values):
+                target[...] = values
+        self._filled += count
 
     def frames(self) -> dict[str, np.ndarray]:
         return {
-            name: np.concatenate([c[k] for c in self._chunks])
-            for k, name in enumerate(FRAME_FIELDS)
+            name: array[: self._filled]
+            for name, array in zip(FRAME_FIELDS, self._arrays, strict=True)
         }
 
 
@@ -49,6 +75,8 @@ class HDF5Frames:
         import h5py  # loaded only when frames are streamed
 
         self.path = Path(path)
+        self.n_agents = n_agents
+        self._spare: tuple[np.ndarray, ...] | None = None
         self.file = h5py.File(self.path, "w")
         for name in FRAME_FIELDS:
             tail = _FRAME_SHAPES.get(name, ())
@@ -60,6 +88,12 @@ class HDF5Frames:
                 chunks=(max(1, min(64, 2**20 // max(1, n_agents))), *per_agent),
                 dtype="f8",
             )
+
+    def buffers(self, count: int) -> tuple[np.ndarray, ...]:
+        """Arrays for the next ``count`` frames, reused from chunk to chunk."""
+        if self._spare is None or len(self._spare[0]) < count:
+            self._spare = frame_buffers(count, self.n_agents)
+        return tuple(a[:count] for a in self._spare)
 
     def append(self, chunk: tuple[np.ndarray, ...]) -> None:
         count = len(chunk[0])

@@ -8,12 +8,15 @@ with the relative tolerance of :mod:`.guarantees`.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
 from ..util import grid
 from .guarantees import LIMIT
 from .parameters import RHO
+from .selection_compiled import NO_TARGET
 
 
 @njit(cache=True)
@@ -46,45 +49,155 @@ def _senses_from(table, pos, j, i, x, y, z):
 
 
 @njit(cache=True)
-def tree_children(parent, child_start, child_items):
-    """The children of every agent in the tree ``parent``, as ``child_items[child_start[j]:
-    child_start[j + 1]]`` (int64 arrays of n + 1 and n entries), filled in here."""
-    n = len(parent)
-    child_start[:] = 0
-    for i in range(1, n):
+def link_tree(parent, links):
+    """Write the child lists of the tree ``parent`` (int64 per agent, -1 for none) to
+    ``links`` (int64, shape (3, n)): per agent its first child, its next sibling and its
+    previous sibling, -1 for none. Returns how many followers the tree holds."""
+    links[:] = -1
+    count = 0
+    for i in range(len(parent) - 1, 0, -1):
         if parent[i] >= 0:
-            child_start[parent[i] + 1] += 1
-    for j in range(n):
-        child_start[j + 1] += child_start[j]
-    fill = child_start[:-1].copy()
-    for i in range(1, n):
-        j = parent[i]
-        if j >= 0:
-            child_items[fill[j]] = i
-            fill[j] += 1
+            _attach(i, parent[i], parent, links)
+            count += 1
+    return count
+
+
+@njit(cache=True, inline="always")
+def _attach(x, p, parent, links):
+    """Make agent ``p`` the parent of ``x`` (not in any child list)."""
+    parent[x] = p
+    links[1, x] = links[0, p]
+    links[2, x] = -1
+    if links[0, p] >= 0:
+        links[2, links[0, p]] = x
+    links[0, p] = x
+
+
+@njit(cache=True, inline="always")
+def _detach(x, parent, links):
+    """Take ``x`` out of its parent's child list."""
+    after, before = links[1, x], links[2, x]
+    if before >= 0:
+        links[1, before] = after
+    else:
+        links[0, parent[x]] = after
+    if after >= 0:
+        links[2, after] = before
 
 
 @njit(cache=True)
-def certificate_holds_moving(
-    table, pos, parent, child_start, child_items, movers, n_movers, followers
-):  # fmt: skip
-    """Whether the spanning tree ``parent`` (agent -> the agent it senses, from
-    :func:`leader_semi_connected_tree`) still proves leader semi-connectivity: every follower
-    still senses its parent. When it does not, a new search must decide. Only the edges with
-    a moving end are checked: ``movers[:n_movers]`` are the agents that may have moved since
-    the search that built ``parent`` (and its :func:`tree_children`); every other agent has
-    not moved since t = 0, so an edge between two of them still holds. False when ``parent``
-    does not span all ``followers`` (the followers in the graph; ``child_start[-1]`` counts
-    the tree's edges). O(movers and their children)."""
-    if child_start[-1] != followers:
-        return False
+def _reaches_leader_avoiding(parent, k, x):
+    """Whether the path from agent ``k`` up the tree ``parent`` reaches the leader without
+    meeting ``x``: then ``k`` may become ``x``'s parent and the tree stays one tree."""
+    while k > 0:
+        if k == x:
+            return False
+        k = parent[k]
+    return k == 0
+
+
+@njit(cache=True)
+def _new_parent(table, pos, parent, x, cells, target, exists):
+    """The agent that follower ``x`` senses, outside its own subtree, with the most room
+    (``reach^2 - r^2``, m^2), or -1. An agent at rest is preferred for a follower at rest:
+    neither moves until it selects a target, so that link cannot break before."""
+    starts, items, mask, inv_cell = cells
+    still = target[x] == NO_TARGET
+    best, best_room = -1, -math.inf
+    reach = table[x, RHO] * LIMIT
+    cx, cy, cz = grid.cell_of(pos[x, 0], pos[x, 1], pos[x, 2], inv_cell)
+    for q in range(27):
+        b = grid.neighbour_bucket(cx, cy, cz, q, mask)
+        for c in range(starts[b], starts[b + 1]):
+            k = items[c]
+            if k == x or not exists[k]:
+                continue
+            dx = pos[k, 0] - pos[x, 0]
+            dy = pos[k, 1] - pos[x, 1]
+            dz = pos[k, 2] - pos[x, 2]
+            room = reach * reach - (dx * dx + dy * dy + dz * dz)
+            if room < 0.0:
+                continue
+            if still and k > 0 and target[k] == NO_TARGET:
+                room = math.inf
+            if (room > best_room or (room == best_room and k < best)) and (
+                _reaches_leader_avoiding(parent, k, x)
+            ):
+                best, best_room = k, room
+    return best
+
+
+@njit(cache=True)
+def certificate_repaired(table, pos, parent, links, movers, n_movers, target, exists):
+    """Whether the spanning tree ``parent`` (each follower -> an agent it senses, from
+    :func:`leader_semi_connected_tree`, with its :func:`link_tree` in ``links``) still proves
+    leader semi-connectivity, after repairing it: a follower that no longer senses its
+    parent is given the agent it senses with the most room outside its own subtree
+    (:func:`_new_parent`), so the tree stays one tree rooted at the leader. Only the links
+    with a moving end are checked: ``movers[:n_movers]`` are the agents that may have moved
+    since the tree was checked last; every other agent has not moved since t = 0, so a link
+    between two of them still holds. ``target`` (per agent; ``NO_TARGET`` for a follower at
+    rest) only guides the choice of a new parent; ``exists`` marks the agents in the graph.
+    False when a follower finds no new parent: then a new search must decide (its subtree
+    may still be reached another way). The tree must span the graph's followers.
+    O(movers and their children), and O(n) more at a step with a broken link."""
+    first = _first_broken(table, pos, parent, links, movers, n_movers)
+    if first == n_movers:
+        return True
+    cells = _all_agents(table, pos, exists)
+    for k in range(first, n_movers):
+        m = movers[k]
+        broken = m > 0 and not _senses(table, pos, parent[m], m)
+        if broken and not _repair(table, pos, parent, links, m, cells, target, exists):
+            return False
+        c = links[0, m]
+        while c >= 0:
+            following = links[1, c]
+            if not _senses(table, pos, m, c) and not _repair(
+                table, pos, parent, links, c, cells, target, exists
+            ):
+                return False
+            c = following
+    return True
+
+
+@njit(cache=True)
+def _first_broken(table, pos, parent, links, movers, n_movers):
+    """The first ``k`` whose mover ``movers[k]`` no longer senses its parent or is no longer
+    sensed by a child; ``n_movers`` when every link holds."""
     for k in range(n_movers):
         m = movers[k]
         if m > 0 and not _senses(table, pos, parent[m], m):
-            return False
-        for c in range(child_start[m], child_start[m + 1]):
-            if not _senses(table, pos, m, child_items[c]):
-                return False
+            return k
+        c = links[0, m]
+        while c >= 0:
+            if not _senses(table, pos, m, c):
+                return k
+            c = links[1, c]
+    return n_movers
+
+
+@njit(cache=True)
+def _all_agents(table, pos, exists):
+    """A grid of every agent in the graph where it is now, with cells of the largest
+    reach."""
+    reach_max = 0.0
+    for i in range(1, pos.shape[0]):
+        reach_max = max(reach_max, table[i, RHO] * LIMIT)
+    members = np.flatnonzero(exists)
+    inv_cell = 1.0 / reach_max
+    starts, items, mask = grid.build(pos, members, inv_cell)
+    return starts, items, mask, inv_cell
+
+
+@njit(cache=True)
+def _repair(table, pos, parent, links, x, cells, target, exists):
+    """Give follower ``x`` a new parent (:func:`_new_parent`); False when there is none."""
+    p = _new_parent(table, pos, parent, x, cells, target, exists)
+    if p < 0:
+        return False
+    _detach(x, parent, links)
+    _attach(x, p, parent, links)
     return True
 
 
@@ -104,7 +217,7 @@ def leader_semi_connected_tree(table, pos, visited, queue, parent, exists):
     """:func:`leader_semi_connected_grid` among the agents that ``exists`` (bool per agent;
     the others are not in the graph), also writing the search tree to ``parent`` (int64 per
     agent: the agent each reached follower was reached from; -1 otherwise), a certificate for
-    :func:`certificate_holds_moving` and :func:`certificate_holds`."""
+    :func:`certificate_repaired` and :func:`certificate_holds`."""
     parent[:] = -1
     reach_max = 0.0
     count = 0
