@@ -44,8 +44,7 @@ def _senses_from(table, pos, j, i, x, y, z):
     dx = pos[j, 0] - x
     dy = pos[j, 1] - y
     dz = pos[j, 2] - z
-    reach = table[i, RHO] * LIMIT
-    return dx * dx + dy * dy + dz * dz <= reach * reach
+    return math.sqrt(dx * dx + dy * dy + dz * dz) <= table[i, RHO] * LIMIT
 
 
 @njit(cache=True)
