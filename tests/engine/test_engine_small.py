@@ -154,6 +154,20 @@ def test_a_follower_not_sensed_at_the_start_does_not_hide_the_others(first):
         assert result.t_select[2] == pytest.approx(2.0 / 3.0, abs=1e-12)
 
 
+def test_followers_crossed_in_the_same_step_all_follow_as_in_the_reference():
+    # The leader moves from x = 8 to 5 towards followers 1 and 2 at y = +-1 and follower 3
+    # at z = 1.5: all three are within rho = 9 at both ends and cross rho' = 7 in this step,
+    # when (8 - 3 tau)^2 + y^2 = 49; each then follows it from where it rests.
+    positions = [(8.0, 0, 0), (0, 1.0, 0), (0, -1.0, 0), (0, 0, 1.5)]
+    scenario = one_step_scenario([F9] * 3, positions, axis=0)
+    compiled, reference = sn.simulate(scenario), simulate_reference(scenario)
+    np.testing.assert_array_equal(compiled.targets, [-1, 0, 0, 0])
+    expected = [(8.0 - math.sqrt(49.0 - y * y)) / 3.0 for y in (1.0, 1.0, 1.5)]
+    np.testing.assert_allclose(compiled.t_select[1:], expected, rtol=0, atol=1e-12)
+    assert (compiled.positions[-1, 1:] != compiled.positions[0, 1:]).any(axis=1).all()  # moved
+    assert_same(compiled, reference)
+
+
 OFFSETS = [
     (x, y, z) for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1) if (x, y, z) != (0, 0, 0)
 ]

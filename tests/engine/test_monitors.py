@@ -19,6 +19,8 @@ from helpers import grid_selection
 import swarmnav as sn
 from swarmnav.engine.reference import simulate_reference
 from swarmnav.method import selection_compiled as kernels
+from swarmnav.method.guarantees import LIMIT
+from swarmnav.method.law_compiled import law_row
 from swarmnav.method.selection import choose_target, tie_key
 from swarmnav.results.result import Violation
 
@@ -367,6 +369,42 @@ def test_crossings_exactly_the_tie_tolerance_apart_are_simultaneous():
         assert kernels.select_target(table, prev_pos, pos, 3, seed) == (want, 0.5)
         d0, d1 = prev_pos[1:3] - prev_pos[3], pos[1:3] - pos[3]
         assert choose_target(np.array([1, 2]), d0, d1, 9.0, 7.0, 4.0, 3, seed) == (want, 0.5)
+
+
+AT_LIMIT = (-1.0, -2.0, -7.6811457562007)
+"""A follower of rho = 8 at this position (the leader at the origin) is at r / rho = LIMIT
+exactly as the law computes r; the squared distance is one rounding above (rho LIMIT)^2."""
+
+
+def test_a_link_exactly_at_the_tolerated_ratio_is_kept():
+    # r / rho = LIMIT is kept by the distance monitor; the swarm is whole, so the sensing
+    # graph is not searched, as in the reference (r <= rho LIMIT there too). Only the speed,
+    # a (r - rho') = V (1 + 8e-9), is beyond its bound.
+    f = follower(sensing_radius=8.0)
+    sc = scenario([f], [(0, 0, 0), AT_LIMIT], duration=0.02)
+    r = math.sqrt(sum(x * x for x in AT_LIMIT))
+    assert r / 8.0 == LIMIT and r == 8.0 * LIMIT
+    compiled, reference = both(sc, [-1, 0])
+    for result in (compiled, reference):
+        assert result.max_distance_ratio[1] == LIMIT
+        only(result, "speed")
+
+
+def test_an_acceleration_exactly_at_the_tolerated_ratio_is_kept():
+    # Toward a static target from here (found by a search), the first step's (|du/dt| / A)^2,
+    # computed as the engine computes it, is LIMIT^2 exactly: kept, as by the reference
+    f = follower(max_speed=100.0)
+    start, dt = (0.125, 0.125, 23.689579055569556), 0.01
+    sc = scenario([f], [(0, 0, 0), start], 0.1, dt=dt)
+    v0 = law_row(sc.table, 1, *(-np.array(start)), 0.0)
+    moved = np.array(start) + dt * np.array(v0[:3])
+    v1 = law_row(sc.table, 1, *(-moved), v0[3])
+    du = [v1[c] - v0[c] for c in range(3)]
+    change2 = du[0] * du[0] + du[1] * du[1] + du[2] * du[2]
+    assert change2 * (1.0 / (dt * dt)) / (f.max_accel * f.max_accel) == LIMIT * LIMIT
+    compiled, _ = both(sc, [-1, 0])
+    assert compiled.max_accel_ratio[1] == pytest.approx(1.0, rel=2e-9)
+    only(compiled, "distance", "speed", "connectivity")
 
 
 def test_distance_exactly_at_the_tolerated_min_radius_is_kept():
