@@ -390,6 +390,20 @@ def test_a_link_exactly_at_the_tolerated_ratio_is_kept():
         only(result, "speed")
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="defect: the sensing graph's search (method/connectivity._senses_from) compares the"
+    " squared distance with (rho LIMIT)^2, which one rounding calls broken where r / rho ="
+    " LIMIT, kept by the distance monitor and by the reference",
+)
+def test_a_link_exactly_at_the_tolerated_ratio_is_kept_when_the_graph_is_searched():
+    # as above, with follower 2 at rest beside the leader, so the graph is searched at once
+    f = follower(sensing_radius=8.0)
+    sc = scenario([f, follower()], [(0, 0, 0), AT_LIMIT, (-3.0, 0, 0)], duration=0.02)
+    compiled, _ = both(sc, [-1, 0, -1])
+    only(compiled, "speed")
+
+
 def test_an_acceleration_exactly_at_the_tolerated_ratio_is_kept():
     # Toward a static target from here (found by a search), the first step's (|du/dt| / A)^2,
     # computed as the engine computes it, is LIMIT^2 exactly: kept, as by the reference
