@@ -127,6 +127,19 @@ def test_a_mover_exactly_at_rho_before_the_step_is_sensed(axis, start, t_select)
         assert result.t_select[1] == pytest.approx(t_select, abs=1e-12)
 
 
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_mover_of_3_m_a_step_is_tested_within_its_budget(axis):
+    # The leader moves 3 m a step towards resting follower 1, 11.5 m away: after the first
+    # step (from beyond rho = 9) it is 8.5 m away, 1.5 m from rho' = 7, its travel budget;
+    # the second step travels 3 m, so it is tested, and crosses rho' half way: t = 1.5 s.
+    # A travel undercounted (say as 1 m a step) would skip that step and select only in
+    # the third, across rho'' = 4.
+    scenario = one_step_scenario([F9], [(0, 0, 0), tuple(-11.5 * np.eye(3)[axis])], axis)
+    for result in (sn.simulate(scenario), simulate_reference(scenario)):
+        assert result.targets[1] == 0
+        assert result.t_select[1] == pytest.approx(1.5, abs=1e-12)
+
+
 F2 = sn.Follower(2.0, 1.5, 1.0, 0.5, 0.6, 2.0, 0.5, 1.0)
 
 

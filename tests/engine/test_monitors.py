@@ -333,6 +333,47 @@ def test_the_tie_break_does_not_depend_on_the_order_the_movers_are_tested_in():
             assert t_select[3] == pytest.approx(0.5 / 0.6)
 
 
+def test_the_earliest_of_two_crossings_in_a_step_wins_whatever_the_keys():
+    # as above, but follower 2 moves in from x = -5.3 and crosses rho'_3 = 5 at 0.5 of the
+    # step, before follower 1 (at 0.5 / 0.6): the earlier wins, whichever key is smaller
+    keys = {s: {j: tie_key(s, 3, j) for j in (1, 2)} for s in range(40)}
+    winners = {s: min(k, key=k.get) for s, k in keys.items()}
+    prev_pos = np.array([(0, 0, 1.0), (5.5, 0, 0), (-5.3, 0, 0), (0, 0, 0)])
+    pos = prev_pos.copy()
+    pos[1:3, 0] = (4.9, -4.7)
+    for favoured in (1, 2):
+        seed = next(s for s, w in winners.items() if w == favoured)
+        got, t_select = grid_selection(
+            mirror_tie(seed).table, prev_pos, pos, np.array([-1, 0, 0, -1]), seed
+        )
+        assert got[3] == 2
+        assert t_select[3] == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_leader_passing_its_start_within_a_step_is_seen_crossing(axis):
+    # The leader goes 1 s at 1 m/s along 0.95 e + 0.31 e' (e' the next axis) and then back
+    # along -e, 0.1 m a step: from 0.95 m to 0.05 m and -0.05 m, across its start, in the
+    # step it crosses the rho' = 7 sphere of resting follower 1 (7 m beyond the start along
+    # -e, level with the leader): at x = 0, t = 1.95 s. A travel measured as |x + x_prev|
+    # would come out 0 in that step and skip it.
+    e, side = np.eye(3)[axis], np.eye(3)[(axis + 1) % 3]
+    out = 0.95 * e + math.sqrt(1.0 - 0.95**2) * side
+    path = sn.from_segments((0.0, 0.0, 0.0), 1.0, [(1.0, out), (10.0, -e)])
+
+    def along(follower_at: np.ndarray, duration: float) -> sn.Scenario:
+        return sn.Scenario(
+            followers=(follower(),), positions=np.array([np.zeros(3), follower_at]),
+            leader=path, dt=0.1, duration=duration, record_every=1, allow_unsafe=True,
+        )  # fmt: skip
+
+    level = sn.simulate(along(-7.0 * e, 1.0)).positions[-1, 0] @ side
+    run = along(-7.0 * e + level * side, 3.0)
+    for result in (sn.simulate(run), simulate_reference(run)):
+        assert result.targets[1] == 0
+        assert result.t_select[1] == pytest.approx(1.95, abs=1e-9)
+
+
 @pytest.mark.parametrize("axis", [0, 1, 2])
 @pytest.mark.parametrize("sphere", [-0.05, -0.15, -0.25, -0.35])
 def test_a_leader_coming_back_past_its_start_is_seen_crossing(sphere, axis):
