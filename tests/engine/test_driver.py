@@ -122,12 +122,6 @@ def test_obstacles_are_measured_where_the_frames_put_the_agents():
     assert first.follower == 0 and first.time == result.times[np.argmax(clearance[:, 0] < 0.3)]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="defect: driver.simulate runs in coordinates relative to the leader's start, but"
-    " the obstacles' rows (engine/robots.avoidance_arrays) are not moved with it, so the"
-    " filter and its monitors see every obstacle displaced by the leader's start",
-)
 def test_obstacles_stay_where_the_scenario_puts_them_when_the_leader_starts_elsewhere():
     result, centre = ball_run((10.0, 0.0, 0.0))
     clearance = np.linalg.norm(result.positions - centre, axis=2) - RADIUS
@@ -138,8 +132,8 @@ def test_obstacles_stay_where_the_scenario_puts_them_when_the_leader_starts_else
 class ChunkSizes(driver.MemoryFrames):
     """Frames kept in memory, with the number of frames of each chunk."""
 
-    def __init__(self) -> None:
-        super().__init__()
+    def __init__(self, n_frames: int, n_agents: int) -> None:
+        super().__init__(n_frames, n_agents)
         self.sizes: list[int] = []
 
     def append(self, chunk) -> None:
@@ -155,7 +149,7 @@ def test_a_chunk_holds_one_frame_when_one_frame_is_over_the_budget(monkeypatch):
     scenario = scenario_from_dict(data)
     whole = simulate(scenario)
     monkeypatch.setattr(driver, "CHUNK_FRAME_BYTES", 1)
-    sink, done = ChunkSizes(), []
+    sink, done = ChunkSizes(len(whole.times), scenario.n + 1), []
     chunked = simulate(scenario, progress=lambda steps, total: done.append(steps), frames_to=sink)
     assert sink.sizes == [1] * 28 + [2]
     assert done == [*range(7, 197, 7), 200]

@@ -431,12 +431,6 @@ def test_a_link_exactly_at_the_tolerated_ratio_is_kept():
         only(result, "speed")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="defect: the sensing graph's search (method/connectivity._senses_from) compares the"
-    " squared distance with (rho LIMIT)^2, which one rounding calls broken where r / rho ="
-    " LIMIT, kept by the distance monitor and by the reference",
-)
 def test_a_link_exactly_at_the_tolerated_ratio_is_kept_when_the_graph_is_searched():
     # as above, with follower 2 at rest beside the leader, so the graph is searched at once
     f = follower(sensing_radius=8.0)

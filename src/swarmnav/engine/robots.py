@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..method.avoidance import Avoidance
+from ..method.avoidance import Avoidance, translated_rows
 from ..method.avoidance_compiled import CONSTRAINTS
 from ..method.imperfections import (
     ACTUATION_MODELS,
@@ -83,7 +83,7 @@ def robot_arrays(scenario: Scenario, pos: np.ndarray) -> dict[str, np.ndarray]:
         "due": np.zeros((n_agents, robot_loop.PAIRS)),
         "pair_count": np.zeros(n_agents, dtype=np.int64),
         "renew": np.zeros(n_agents),
-        **avoidance_arrays(scenario, n_agents),
+        **avoidance_arrays(scenario, n_agents, scenario.positions[0] - pos[0]),
     }
 
 
@@ -107,12 +107,18 @@ def filter_monitors(n_agents: int) -> tuple[np.ndarray, np.ndarray]:
     return follower_mon, flags
 
 
-def avoidance_arrays(scenario: Scenario, n_agents: int) -> dict[str, np.ndarray]:
+def avoidance_arrays(
+    scenario: Scenario, n_agents: int, offset: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
     """The safety filter's settings, work space and monitors (:mod:`.avoidance`); of no
-    size but the settings when the scenario has no ``[avoidance]``."""
+    size but the settings when the scenario has no ``[avoidance]``. ``offset`` (m) is where
+    the run's origin lies in the scenario's coordinates (the leader's start, for the engine,
+    which runs relative to it); the obstacles are moved with it."""
     spec = scenario.avoidance
     on = spec is not None
     rows = spec.rows() if spec is not None else np.zeros((0, 11))
+    if offset is not None:
+        rows = translated_rows(rows, np.asarray(offset, dtype=float))
     params = filter_params(spec, scenario.leader_speed_bound)
     follower_mon, flags = filter_monitors(n_agents)
     obstacle_mon = np.zeros((len(rows), 2))

@@ -112,6 +112,17 @@ def obstacle_row(obstacle: Obstacle) -> np.ndarray:
     return row
 
 
+def translated_rows(rows: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """Obstacle rows (:func:`obstacle_row`) in coordinates whose origin is at ``offset`` (m):
+    every point (a plane's point, a sphere's centre, a box's corners, a cylinder's base) less
+    ``offset``; directions and sizes unchanged."""
+    moved = rows.copy()
+    moved[:, 1:4] -= offset
+    boxes = rows[:, 0] == SHAPES["box"]
+    moved[boxes, 4:7] -= offset
+    return moved
+
+
 def obstacle_rows(obstacles: Sequence[Obstacle]) -> np.ndarray:
     """Every obstacle's row (:func:`obstacle_row`), shape (k, :data:`OBSTACLE_COLUMNS`)."""
     rows = np.zeros((len(obstacles), OBSTACLE_COLUMNS))

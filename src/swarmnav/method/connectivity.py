@@ -111,12 +111,12 @@ def _new_parent(table, pos, parent, x, cells, target, exists):
             k = items[c]
             if k == x or not exists[k]:
                 continue
+            if not _senses(table, pos, k, x):
+                continue
             dx = pos[k, 0] - pos[x, 0]
             dy = pos[k, 1] - pos[x, 1]
             dz = pos[k, 2] - pos[x, 2]
             room = reach * reach - (dx * dx + dy * dy + dz * dz)
-            if room < 0.0:
-                continue
             if still and k > 0 and target[k] == NO_TARGET:
                 room = math.inf
             if (room > best_room or (room == best_room and k < best)) and (
