@@ -6,7 +6,8 @@
 # BIN is the virtual environment's bin folder, DIR the scratch folder (recreated), JOBS the
 # number of workers testing mutants side by side (default 2), each in its own copy. With
 # MUTATE_RESUME=1 an existing DIR/session.sqlite is kept and only mutants without a result
-# are run. Prints the score per module and writes the survivors' diffs to DIR/survivors.txt.
+# are run. MUTATE_MODULES="src/... src/..." mutates only those of mutation/cosmic-ray.toml's
+# modules (a new session for modules changed since another's run; score.py adds sessions up). Prints the score per module and writes the survivors' diffs to DIR/survivors.txt.
 set -euo pipefail
 BIN=$(cd "$1" && pwd)
 DIR=$2
@@ -25,6 +26,20 @@ DIR=$(cd "$DIR" && pwd)
 SESSION="$DIR/session.sqlite"
 copy "$DIR/main"
 cd "$DIR/main"
+if [ -n "${MUTATE_MODULES:-}" ]; then
+    python - mutation/cosmic-ray.toml $MUTATE_MODULES <<'PY'
+import re, sys
+path, wanted = sys.argv[1], sys.argv[2:]
+text = open(path).read()
+listed = re.search(r"module-path = \[(.*?)\]", text, re.S)
+known = re.findall(r'"([^"]+)"', listed.group(1))
+unknown = [m for m in wanted if m not in known]
+if unknown:
+    sys.exit(f"MUTATE_MODULES: not in mutation/cosmic-ray.toml: {' '.join(unknown)}")
+paths = "".join(f'\n    "{m}",' for m in wanted)
+open(path, "w").write(text[: listed.start()] + f"module-path = [{paths}\n]" + text[listed.end() :])
+PY
+fi
 if [ "${MUTATE_RESUME:-0}" != 1 ] || [ ! -f "$SESSION" ]; then
     rm -f "$SESSION"
     cosmic-ray init mutation/cosmic-ray.toml "$SESSION"

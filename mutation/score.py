@@ -1,6 +1,7 @@
 """The mutation score per module of a cosmic-ray session (``make mutate`` prints it).
 
-Usage: ``python mutation/score.py SESSION.sqlite [--survivors FILE] [--equivalent TOML] [--reset]``.
+Usage: ``python mutation/score.py SESSION.sqlite... [--survivors FILE] [--equivalent TOML]
+[--reset]``; with several sessions, each module is scored from the last one that mutated it.
 A mutant is killed when a test failed or it ran past the timeout. Skipped mutants do not
 count: the operators left out in ``mutation/cosmic-ray.toml``, and the compile flags of
 ``@njit(...)`` lines (:func:`compile_flag`; ``mutation/filter_flags.py`` skips them before a
@@ -105,7 +106,12 @@ def report(killed: Counter, total: Counter, judged: Counter, pending: Counter) -
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("session")
+    parser.add_argument(
+        "sessions",
+        nargs="+",
+        metavar="SESSION",
+        help="later sessions replace earlier ones' modules",
+    )
     parser.add_argument("--survivors", help="write the diffs of survivors not judged equivalent")
     parser.add_argument("--equivalent", type=Path, default=ROOT / "mutation" / "equivalent.toml")
     parser.add_argument("--root", type=Path, default=ROOT, help="where the mutated sources are")
@@ -116,12 +122,13 @@ def main() -> None:
         " MUTATE_RESUME=1 run tests them again with the current tests",
     )
     args = parser.parse_args()
-    connection = sqlite3.connect(
-        args.session if args.reset else f"file:{args.session}?mode=ro", uri=True
-    )
-    rows = connection.execute(QUERY).fetchall()
+    connections = [
+        sqlite3.connect(path if args.reset else f"file:{path}?mode=ro", uri=True)
+        for path in args.sessions
+    ]
+    rows = latest_rows([c.execute(QUERY).fetchall() for c in connections])
     killed, total, judged, pending, survivors = tally(
-        rows, load_equivalent(args.equivalent), Sources(args.root)
+        [row[1:] for row in rows], load_equivalent(args.equivalent), Sources(args.root)
     )
     report(killed, total, judged, pending)
     if args.survivors:
@@ -129,11 +136,26 @@ def main() -> None:
             for module, line, operator, worker, diff, _ in sorted(survivors):
                 out.write(f"# {module}:{line} {operator} ({worker})\n{diff}\n")
     if args.reset:
-        jobs = [(job,) for *_, job in survivors]
-        connection.executemany("DELETE FROM work_results WHERE job_id = ?", jobs)
-        connection.commit()
-        print(f"reset {len(jobs)} survivors")
-    connection.close()
+        counted = {(row[-1], row[0]) for row in rows}  # (job, session) of each row scored
+        for index, connection in enumerate(connections):
+            jobs = [(job,) for *_, job in survivors if (job, index) in counted]
+            connection.executemany("DELETE FROM work_results WHERE job_id = ?", jobs)
+            connection.commit()
+            print(f"reset {len(jobs)} survivors in {args.sessions[index]}")
+    for connection in connections:
+        connection.close()
+
+
+def latest_rows(sessions: list[list[tuple]]) -> list[tuple]:
+    """The rows of several sessions, each prefixed with its session's index: a module's rows
+    come from the last session that mutated it (a later run of modules changed since)."""
+    last = {row[0]: index for index, rows in enumerate(sessions) for row in rows}
+    return [
+        (index, *row)
+        for index, rows in enumerate(sessions)
+        for row in rows
+        if last[row[0]] == index
+    ]
 
 
 if __name__ == "__main__":

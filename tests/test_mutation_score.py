@@ -98,3 +98,31 @@ def test_reset_forgets_only_the_true_survivors(tmp_path):
     db.close()
     # Job 3 (the survivor not judged equivalent) is to be tested again; the rest keep theirs.
     assert kept == {0, 1, 2, 4, 5, 7}
+
+
+def test_a_later_session_replaces_the_modules_it_mutated(tmp_path):
+    (tmp_path / "src" / "pkg").mkdir(parents=True)
+    (tmp_path / MODULE).write_text(SOURCE)
+    (tmp_path / "equivalent.toml").write_text(EQUIVALENT)
+    _session(tmp_path / "old.sqlite")
+    db = sqlite3.connect(tmp_path / "new.sqlite")  # the module mutated again: 1 of 1 killed
+    db.execute(
+        "CREATE TABLE mutation_specs (module_path VARCHAR, operator_name VARCHAR, "
+        "start_pos_row INTEGER, job_id VARCHAR)"
+    )
+    db.execute(
+        "CREATE TABLE work_results (worker_outcome VARCHAR, output TEXT, test_outcome VARCHAR, "
+        "diff TEXT, job_id VARCHAR)"
+    )
+    db.execute("INSERT INTO mutation_specs VALUES (?, 'op', 5, 'new')", (MODULE,))
+    db.execute("INSERT INTO work_results VALUES ('NORMAL', '', 'KILLED', ?, 'new')", (ROWS[0][3],))
+    db.commit()
+    db.close()
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "mutation" / "score.py"), str(tmp_path / "old.sqlite"),
+         str(tmp_path / "new.sqlite"), "--equivalent", str(tmp_path / "equivalent.toml"),
+         "--root", str(tmp_path)],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    row = next(line for line in run.stdout.splitlines() if line.startswith(MODULE)).split()
+    assert row[1:] == ["1", "1", "0", "100.0%", "100.0%", "0"]
