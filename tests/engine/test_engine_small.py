@@ -127,6 +127,19 @@ def test_a_mover_exactly_at_rho_before_the_step_is_sensed(axis, start, t_select)
         assert result.t_select[1] == pytest.approx(t_select, abs=1e-12)
 
 
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_mover_of_3_m_a_step_is_tested_within_its_budget(axis):
+    # The leader moves 3 m a step towards resting follower 1, 11.5 m away: after the first
+    # step (from beyond rho = 9) it is 8.5 m away, 1.5 m from rho' = 7, its travel budget;
+    # the second step travels 3 m, so it is tested, and crosses rho' half way: t = 1.5 s.
+    # A travel undercounted (say as 1 m a step) would skip that step and select only in
+    # the third, across rho'' = 4.
+    scenario = one_step_scenario([F9], [(0, 0, 0), tuple(-11.5 * np.eye(3)[axis])], axis)
+    for result in (sn.simulate(scenario), simulate_reference(scenario)):
+        assert result.targets[1] == 0
+        assert result.t_select[1] == pytest.approx(1.5, abs=1e-12)
+
+
 F2 = sn.Follower(2.0, 1.5, 1.0, 0.5, 0.6, 2.0, 0.5, 1.0)
 
 
@@ -152,6 +165,20 @@ def test_a_follower_not_sensed_at_the_start_does_not_hide_the_others(first):
     for result in (sn.simulate(scenario), simulate_reference(scenario)):
         assert result.targets[2] == 0
         assert result.t_select[2] == pytest.approx(2.0 / 3.0, abs=1e-12)
+
+
+def test_followers_crossed_in_the_same_step_all_follow_as_in_the_reference():
+    # The leader moves from x = 8 to 5 towards followers 1 and 2 at y = +-1 and follower 3
+    # at z = 1.5: all three are within rho = 9 at both ends and cross rho' = 7 in this step,
+    # when (8 - 3 tau)^2 + y^2 = 49; each then follows it from where it rests.
+    positions = [(8.0, 0, 0), (0, 1.0, 0), (0, -1.0, 0), (0, 0, 1.5)]
+    scenario = one_step_scenario([F9] * 3, positions, axis=0)
+    compiled, reference = sn.simulate(scenario), simulate_reference(scenario)
+    np.testing.assert_array_equal(compiled.targets, [-1, 0, 0, 0])
+    expected = [(8.0 - math.sqrt(49.0 - y * y)) / 3.0 for y in (1.0, 1.0, 1.5)]
+    np.testing.assert_allclose(compiled.t_select[1:], expected, rtol=0, atol=1e-12)
+    assert (compiled.positions[-1, 1:] != compiled.positions[0, 1:]).any(axis=1).all()  # moved
+    assert_same(compiled, reference)
 
 
 OFFSETS = [
