@@ -172,6 +172,25 @@ def test_a_broken_link_is_repaired_to_the_agent_with_the_most_room():
     _assert_linked(parent, links)
 
 
+def test_room_is_judged_in_three_dimensions_and_a_first_follower_is_repaired_too():
+    # Follower 1 (a mover) leaves its parent 5 (at rest, 2 m behind the leader) for
+    # (0, 9, 0), 11 m from 5, where it senses 2 (4 m along y), 3 (4 m along z) and 4 (3 m
+    # along x): 4 has the most room, 36 - 9 m^2. Only 1's own link shows the break.
+    pos = np.array(
+        [[0, 0, 0], [0, -1, 0], [0, 5, 0], [0, 9, 4], [3, 9, 0], [0, -2, 0]], dtype=float
+    )
+    parent = np.array([-1, 5, 0, 2, 2, 0])
+    links = np.zeros((3, 6), dtype=np.int64)
+    link_tree(parent, links)
+    table = parameter_table([FOLLOWER] * 5)
+    moved = pos.copy()
+    moved[1] = [0.0, 9.0, 0.0]
+    assert _repaired(table, moved, parent, links, np.array([0, 1]))
+    np.testing.assert_array_equal(parent, [-1, 4, 0, 2, 2, 0])
+    assert certificate_holds(table, moved, parent, np.ones(6, dtype=np.bool_))
+    _assert_linked(parent, links)
+
+
 def test_a_follower_at_rest_is_given_a_parent_at_rest_first():
     table, moved, parent, links = _fan()
     target = np.array([-1, 0, -1, -1, 2])  # 2 and 3 at rest; 4 follows 2
