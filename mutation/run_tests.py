@@ -86,6 +86,7 @@ LIMITS = _nodes(
     "test_an_acceleration_whose_gain_underflows_is_refused",
     "test_radii_at_the_bottom_of_floating_point",
     "test_a_band_gain_that_overflows_is_refused",
+    "test_a_band_gain_of_exactly_1_over_the_smallest_normal_float_is_accepted",
     "test_a_gain_of_exactly_the_smallest_normal_float_is_accepted",
     "test_radii_speeds_and_accelerations_have_a_ceiling",
 )

@@ -249,3 +249,28 @@ def test_generated_placements_around_a_leader_away_from_the_origin_keep_assumpti
     followers = [WIDE, NARROW, follower(6.0, 5.0, 3.0, 1.5)] * 20
     positions = generate_placement(followers, leader_position=(31.0, -17.0, 4.5), seed=seed)
     assert problems(followers, positions) == []
+
+
+def test_a_lone_follower_beyond_every_outer_radius_names_the_leader_as_nearest():
+    # the only other agent, the leader, is 20 m away: beyond rho' = 7 m, found farther out
+    assert problems([WIDE], [(0, 0, 0), (0, 20.0, 0)])[0] == (
+        "follower 1: no agent in its band 4 m < r < 7 m (nearest is the leader at 20 m)"
+    )
+
+
+def test_twenty_one_unreachable_followers_are_listed_as_twenty_and_1_more():
+    positions = [(0, 0, 0)] + [(100.0 + 10.0 * i, 0, 0) for i in range(21)]
+    listed = ", ".join(str(i) for i in range(1, 21))
+    assert problems([WIDE] * 21, positions)[-1] == (
+        f"followers {listed} and 1 more: not reachable from the leader in the initial sensing graph"
+    )
+
+
+def test_a_follower_on_the_outer_sphere_is_judged_from_the_leader_among_others():
+    # follower 1 at (2, 3, 6), exactly rho' = 7 m from the leader: on the sphere, not in the
+    # band. Follower 2's coordinates are not representable: measured from it, follower 1 would
+    # be 6.999999999999999 m from the leader and the leader in its band
+    positions = [(0, 0, 0), (2.0, 3.0, 6.0), (5.04, -5.04, 5.04)]
+    found = problems([WIDE, WIDE], positions)
+    assert "follower 1: no agent in its band 4 m < r < 7 m (nearest is the leader at 7 m)" in found
+    assert "no follower has the leader in its band (inner_radius < r < outer_radius)" in found

@@ -156,3 +156,37 @@ def test_the_certificate_of_a_flight_checks_every_existing_follower():
     far = pos.copy()
     far[3] = [0.0, 5.0, 6.5]  # 6.5 m from its parent
     assert not certificate_holds(table, far, parent, exists)
+
+
+# 0 -> 1 -> 3 -> 2 along y, 5 m apart: the last agent (3) has a child, and 2 reaches the
+# leader only through it
+BRANCH = np.array([[0.0, 0.0, 0.0], [0.0, 5.0, 0.0], [0.0, 15.0, 0.0], [0.0, 10.0, 0.0]])
+
+
+def test_the_search_tree_names_the_last_agent_as_a_parent():
+    _, whole, visited, parent = _search(BRANCH)
+    assert whole and visited.all()
+    np.testing.assert_array_equal(parent, [-1, 0, 3, 1])
+
+
+def test_the_moving_certificate_holds_when_the_last_agent_has_children():
+    table, parent, child_start, child_items = _certificate(BRANCH)
+    np.testing.assert_array_equal(child_start, [0, 1, 2, 2, 3])
+    everyone = np.arange(4)
+    for movers in (np.array([0]), np.array([0, 3]), everyone):
+        assert certificate_holds_moving(
+            table, BRANCH, parent, child_start, child_items, movers, len(movers), 3
+        )
+
+
+def test_the_moving_certificate_checks_follower_1_against_a_parent_that_rested():
+    # 0 -> 2 -> 1: follower 1 (a mover) leaves follower 2 (at rest), 6.5 m away
+    pos = np.array([[0.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 5.0, 0.0]])
+    table, parent, child_start, child_items = _certificate(pos)
+    np.testing.assert_array_equal(parent, [-1, 2, 0])
+    moved = pos.copy()
+    moved[1, 1] = 11.5
+    movers = np.array([0, 1])
+    assert not certificate_holds_moving(
+        table, moved, parent, child_start, child_items, movers, 2, 2
+    )

@@ -21,6 +21,7 @@ from swarmnav.method.parameters import (
     parameter_problem,
     parameter_table,
     table_accel_sup,
+    table_max_stable_dt,
 )
 from swarmnav.method.parameters import L as L_COL
 from swarmnav.method.parameters import V as V_COL
@@ -292,6 +293,31 @@ def test_a_follower_cannot_be_changed_after_it_was_checked() -> None:
     with pytest.raises(AttributeError):
         f.max_speed = -1.0  # type: ignore[misc]
     assert f.max_speed == VALID["max_speed"]
+
+
+def test_the_gains_cannot_be_changed_either() -> None:
+    gains = follower().gains
+    with pytest.raises(AttributeError):
+        gains.V = 1.0  # type: ignore[misc]
+    assert gains.V == 0.6  # U, below sqrt(A h / 8.3451193) = 0.692 m/s
+
+
+# U = 0.2 m/s is below sqrt(A h / 8.3451193) (A = 2, h = 0.5 m: 0.346 m/s), so V = 0.2 m/s;
+# a = V / (rho - rho'), a' = V / (rho'' - rho''')
+OUTER_GAIN_04 = follower(sensing_radius=5.5, outer_radius=5.0, min_radius=2.0, max_speed=0.2)
+"""a = 0.2 / 0.5 = 0.4 1/s, a' = 0.2 / 2 = 0.1 1/s."""
+INNER_GAIN_04 = follower(sensing_radius=9.0, outer_radius=5.0, min_radius=3.5, max_speed=0.2)
+"""a = 0.2 / 4 = 0.05 1/s, a' = 0.2 / 0.5 = 0.4 1/s."""
+SLOW = follower(sensing_radius=9.0, outer_radius=5.0, min_radius=2.0, max_speed=0.2)
+"""a = 0.2 / 4 = 0.05 1/s, a' = 0.2 / 2 = 0.1 1/s."""
+
+
+@pytest.mark.parametrize("fast", [OUTER_GAIN_04, INNER_GAIN_04], ids=["a", "a_inner"])
+def test_the_max_stable_dt_is_set_by_the_largest_gain_even_of_follower_1(fast) -> None:
+    # 1 / max_i max(a_i, a'_i) = 1 / 0.4 = 2.5 s, wherever the fast follower is; 10 s without it
+    assert table_max_stable_dt(parameter_table([fast, SLOW])) == pytest.approx(2.5, rel=1e-12)
+    assert table_max_stable_dt(parameter_table([SLOW, fast])) == pytest.approx(2.5, rel=1e-12)
+    assert table_max_stable_dt(parameter_table([SLOW])) == pytest.approx(10.0, rel=1e-12)
 
 
 def test_the_tables_theorem_4_supremum_is_each_followers() -> None:

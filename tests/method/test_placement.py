@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from helpers import table_1_row
@@ -104,3 +106,23 @@ def test_generated_placements_are_reachable(seed):
     assert np.all((d > inner) & (d < outer))
     planar = generate_placement(followers, seed=seed, planar=True)
     assert band_unreachable(planar, followers) == []
+
+
+@pytest.mark.parametrize("placed, candidate", [(3.0, 1.0), (1.0, 3.0)])
+def test_a_candidate_exactly_on_a_widened_inner_sphere_does_not_fit(placed, candidate):
+    # follower 1 (widened inner radius `placed`) at x = 0.5, the candidate (`candidate`) 3 m
+    # from it at x = 3.5, in the next cell of 3 m (the largest radius): on the larger of the
+    # two spheres, which is closed; the next float beyond it fits
+    pos = np.array([[5.0, 5.0, 5.0], [0.5, 0.5, 0.5], [3.5, 0.5, 0.5]])
+    heads, after = np.full(16, -1, dtype=np.int64), np.full(3, -1, dtype=np.int64)
+    _insert(pos, 0, 1.0 / 3.0, 15, heads, after)
+    _insert(pos, 1, 1.0 / 3.0, 15, heads, after)
+    exclusion = np.array([0.0, placed, candidate])
+    assert not _fits(pos, 2, exclusion, 1.0 / 3.0, 15, heads, after)
+    pos[2, 0] = math.nextafter(3.5, 4.0)
+    assert _fits(pos, 2, exclusion, 1.0 / 3.0, 15, heads, after)
+
+
+def test_the_placement_tree_draws_the_default_placement():
+    followers = [ROW_1] * 5
+    np.testing.assert_array_equal(placement_tree(followers)[0], generate_placement(followers))

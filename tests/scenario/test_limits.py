@@ -12,7 +12,7 @@ from typing import Any
 import pytest
 from helpers import table_1_row
 
-from swarmnav.method.parameters import MAX_SCALE, Follower
+from swarmnav.method.parameters import BAND_GAIN, MAX_SCALE, Follower, parameter_table
 from swarmnav.scenario.scenario import scenario_from_dict
 from swarmnav.scenario.schema import MAX_COORDINATE, MAX_SEED, MAX_STEPS
 from swarmnav.util.errors import ParameterError, ScenarioError
@@ -128,6 +128,17 @@ def test_a_band_gain_that_overflows_is_refused() -> None:
     assert rule == "inner_radius: too large, the band gain 2 l / (rho' - rho'') overflows"
     accepted = follower(outer_radius=2e-300 + 2.5 * tiny, **limits)
     assert accepted.gains.l == 1.0
+
+
+def test_a_band_gain_of_exactly_1_over_the_smallest_normal_float_is_accepted() -> None:
+    # as above with w = rho' - rho'' = 2 tiny = 2^-1021 (exact: 2e-300 is a multiple of
+    # 2^-1048): l = 1 and the band gain 2 / w = 2^1022 = 1 / tiny, the largest accepted
+    tiny = sys.float_info.min
+    radii = {"sensing_radius": 3e-300, "inner_radius": 2e-300, "min_radius": 1e-300}
+    limits = {"max_speed": math.sqrt(10.0 * tiny), "max_accel": 100.0, **radii}
+    accepted = follower(outer_radius=2e-300 + 2.0 * tiny, **limits)
+    assert accepted.outer_radius - accepted.inner_radius == 2.0 * tiny
+    assert parameter_table([accepted])[1, BAND_GAIN] == 2.0**1022 == 1.0 / tiny
 
 
 def test_radii_speeds_and_accelerations_have_a_ceiling() -> None:
