@@ -65,13 +65,14 @@ def test_a_chain_with_one_long_link_is_cut_there(direction):
     assert not leader_semi_connected_grid(table, pos, visited, np.zeros(301, dtype=np.int64))
 
 
-def test_a_follower_that_does_not_exist_cuts_the_chain_through_it():
+@pytest.mark.parametrize("gone", [1, 4, 10])
+def test_a_follower_that_does_not_exist_cuts_the_chain_through_it(gone):
     exists = np.ones(11, dtype=np.bool_)
-    exists[4] = False
+    exists[gone] = False
     _, whole, visited, parent = _search(_chain(10, DIRECTIONS["y"]), exists)
-    assert not whole
-    np.testing.assert_array_equal(visited, [True] * 4 + [False] * 7)
-    assert parent[4] == -1
+    assert whole == (gone == 10)
+    np.testing.assert_array_equal(visited, [True] * gone + [False] * (11 - gone))
+    assert parent[gone] == -1
 
 
 def test_the_children_of_a_tree_in_compressed_rows():
