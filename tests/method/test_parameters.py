@@ -207,6 +207,13 @@ def test_a_trusted_follower_holds_the_values_given() -> None:
     assert trusted.as_dict() == values and trusted == Follower(**values)
 
 
+def test_trusted_rows_are_the_followers_of_each_row_in_order() -> None:
+    followers = table_1_followers()
+    rows = np.array([[f.as_dict()[name] for name in PARAMETER_NAMES] for f in followers])
+    assert Follower.trusted_rows(rows) == tuple(followers)
+    assert Follower.trusted_rows(rows[3]) == (followers[3],)  # one row, flat
+
+
 def test_leader_bound_needs_followers() -> None:
     with pytest.raises(ParameterError) as info:
         leader_speed_bound([])

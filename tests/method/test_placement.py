@@ -124,5 +124,10 @@ def test_a_candidate_exactly_on_a_widened_inner_sphere_does_not_fit(placed, cand
 
 
 def test_the_placement_tree_draws_the_default_placement():
-    followers = [ROW_1] * 5
-    np.testing.assert_array_equal(placement_tree(followers)[0], generate_placement(followers))
+    # 100 followers of one kind crowd the agents placed first, which run out of their tries:
+    # with one try fewer or more the same seed gives another placement
+    followers = [ROW_1] * 100
+    default = generate_placement(followers)
+    np.testing.assert_array_equal(placement_tree(followers)[0], default)
+    for tries in (29, 31):
+        assert not np.array_equal(generate_placement(followers, tries=tries), default)
