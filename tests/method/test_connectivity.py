@@ -17,6 +17,7 @@ from swarmnav.method.connectivity import (
     leader_semi_connected_tree,
     tree_children,
 )
+from swarmnav.method.guarantees import LIMIT
 from swarmnav.method.parameters import Follower, parameter_table
 
 FOLLOWER = Follower(6.0, 5.0, 4.0, 2.0, 0.6, 2.0, 0.5, 1.0)
@@ -191,3 +192,18 @@ def test_the_moving_certificate_checks_follower_1_against_a_parent_that_rested()
     assert not certificate_holds_moving(
         table, moved, parent, child_start, child_items, movers, 2, 2
     )
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2], ids=["x", "y", "z"])
+def test_a_link_at_exactly_the_tolerated_reach_is_found_in_a_large_grid(axis):
+    # Follower 1 at exactly rho (1 + 1e-9) = the cell size from the leader, on the negative
+    # side: in the next cell (-1), which the search visits. 300 followers far away make a hash
+    # table of 1024 buckets, where a cell two over, (-2, 0, 0) and the like, shares no bucket
+    # with the leader's 27 (a smaller cell would put follower 1 there and miss it)
+    far = [(1000.0 + 20.0 * i, 20.0 * j, 1000.0) for i in range(15) for j in range(20)]
+    pos = np.vstack([np.zeros((2, 3)), far])
+    pos[1, axis] = -FOLLOWER.sensing_radius * LIMIT
+    _, whole, visited, parent = _search(pos)
+    assert not whole
+    np.testing.assert_array_equal(np.flatnonzero(visited), [0, 1])
+    assert parent[1] == 0
