@@ -11,7 +11,9 @@ so a diff of slightly older sources still applies where its context is found), r
 ``mutation/run_tests.py`` with Numba's JIT off (the tests ``make mutate`` runs for that
 module, in mutation/server.py's forking server) and restores the module. It prints one line
 per survivor, ``killed`` (with the first failing test and its first error line),
-``survived`` or ``no patch`` (its context is gone), then the counts.
+``survived`` or ``no patch`` (its context is gone), then the counts. If the test server
+stops (killed from outside), it says so and stops: a mutant whose tests could not run is not
+counted as killed.
 """
 
 from __future__ import annotations
@@ -115,6 +117,9 @@ def main() -> int:
             for header, diff in chosen:
                 start = time.perf_counter()
                 outcome, detail = retest(folder, header, diff, {**env, "MUTATE_SERVER": sock})
+                if server.poll() is not None:  # its tests could not run: no outcome
+                    print(f"the test server stopped (status {server.returncode}) at {header}")
+                    return 1
                 counts[outcome] = counts.get(outcome, 0) + 1
                 seconds = time.perf_counter() - start
                 print(f"{outcome:9} {seconds:6.1f} s  {header}  {detail}", flush=True)
