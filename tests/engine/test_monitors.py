@@ -19,6 +19,8 @@ from helpers import grid_selection
 import swarmnav as sn
 from swarmnav.engine.reference import simulate_reference
 from swarmnav.method import selection_compiled as kernels
+from swarmnav.method.guarantees import LIMIT
+from swarmnav.method.law_compiled import law_row
 from swarmnav.method.selection import choose_target, tie_key
 from swarmnav.results.result import Violation
 
@@ -331,6 +333,47 @@ def test_the_tie_break_does_not_depend_on_the_order_the_movers_are_tested_in():
             assert t_select[3] == pytest.approx(0.5 / 0.6)
 
 
+def test_the_earliest_of_two_crossings_in_a_step_wins_whatever_the_keys():
+    # as above, but follower 2 moves in from x = -5.3 and crosses rho'_3 = 5 at 0.5 of the
+    # step, before follower 1 (at 0.5 / 0.6): the earlier wins, whichever key is smaller
+    keys = {s: {j: tie_key(s, 3, j) for j in (1, 2)} for s in range(40)}
+    winners = {s: min(k, key=k.get) for s, k in keys.items()}
+    prev_pos = np.array([(0, 0, 1.0), (5.5, 0, 0), (-5.3, 0, 0), (0, 0, 0)])
+    pos = prev_pos.copy()
+    pos[1:3, 0] = (4.9, -4.7)
+    for favoured in (1, 2):
+        seed = next(s for s, w in winners.items() if w == favoured)
+        got, t_select = grid_selection(
+            mirror_tie(seed).table, prev_pos, pos, np.array([-1, 0, 0, -1]), seed
+        )
+        assert got[3] == 2
+        assert t_select[3] == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_leader_passing_its_start_within_a_step_is_seen_crossing(axis):
+    # The leader goes 1 s at 1 m/s along 0.95 e + 0.31 e' (e' the next axis) and then back
+    # along -e, 0.1 m a step: from 0.95 m to 0.05 m and -0.05 m, across its start, in the
+    # step it crosses the rho' = 7 sphere of resting follower 1 (7 m beyond the start along
+    # -e, level with the leader): at x = 0, t = 1.95 s. A travel measured as |x + x_prev|
+    # would come out 0 in that step and skip it.
+    e, side = np.eye(3)[axis], np.eye(3)[(axis + 1) % 3]
+    out = 0.95 * e + math.sqrt(1.0 - 0.95**2) * side
+    path = sn.from_segments((0.0, 0.0, 0.0), 1.0, [(1.0, out), (10.0, -e)])
+
+    def along(follower_at: np.ndarray, duration: float) -> sn.Scenario:
+        return sn.Scenario(
+            followers=(follower(),), positions=np.array([np.zeros(3), follower_at]),
+            leader=path, dt=0.1, duration=duration, record_every=1, allow_unsafe=True,
+        )  # fmt: skip
+
+    level = sn.simulate(along(-7.0 * e, 1.0)).positions[-1, 0] @ side
+    run = along(-7.0 * e + level * side, 3.0)
+    for result in (sn.simulate(run), simulate_reference(run)):
+        assert result.targets[1] == 0
+        assert result.t_select[1] == pytest.approx(1.95, abs=1e-9)
+
+
 @pytest.mark.parametrize("axis", [0, 1, 2])
 @pytest.mark.parametrize("sphere", [-0.05, -0.15, -0.25, -0.35])
 def test_a_leader_coming_back_past_its_start_is_seen_crossing(sphere, axis):
@@ -367,6 +410,50 @@ def test_crossings_exactly_the_tie_tolerance_apart_are_simultaneous():
         assert kernels.select_target(table, prev_pos, pos, 3, seed) == (want, 0.5)
         d0, d1 = prev_pos[1:3] - prev_pos[3], pos[1:3] - pos[3]
         assert choose_target(np.array([1, 2]), d0, d1, 9.0, 7.0, 4.0, 3, seed) == (want, 0.5)
+
+
+AT_LIMIT = (-1.0, -2.0, -7.6811457562007)
+"""A follower of rho = 8 at this position (the leader at the origin) is at r / rho = LIMIT
+exactly as the law computes r; the squared distance is one rounding above (rho LIMIT)^2."""
+
+
+def test_a_link_exactly_at_the_tolerated_ratio_is_kept():
+    # r / rho = LIMIT is kept by the distance monitor; the swarm is whole, so the sensing
+    # graph is not searched, as in the reference (r <= rho LIMIT there too). Only the speed,
+    # a (r - rho') = V (1 + 8e-9), is beyond its bound.
+    f = follower(sensing_radius=8.0)
+    sc = scenario([f], [(0, 0, 0), AT_LIMIT], duration=0.02)
+    r = math.sqrt(sum(x * x for x in AT_LIMIT))
+    assert r / 8.0 == LIMIT and r == 8.0 * LIMIT
+    compiled, reference = both(sc, [-1, 0])
+    for result in (compiled, reference):
+        assert result.max_distance_ratio[1] == LIMIT
+        only(result, "speed")
+
+
+def test_a_link_exactly_at_the_tolerated_ratio_is_kept_when_the_graph_is_searched():
+    # as above, with follower 2 at rest beside the leader, so the graph is searched at once
+    f = follower(sensing_radius=8.0)
+    sc = scenario([f, follower()], [(0, 0, 0), AT_LIMIT, (-3.0, 0, 0)], duration=0.02)
+    compiled, _ = both(sc, [-1, 0, -1])
+    only(compiled, "speed")
+
+
+def test_an_acceleration_exactly_at_the_tolerated_ratio_is_kept():
+    # Toward a static target from here (found by a search), the first step's (|du/dt| / A)^2,
+    # computed as the engine computes it, is LIMIT^2 exactly: kept, as by the reference
+    f = follower(max_speed=100.0)
+    start, dt = (0.125, 0.125, 23.689579055569556), 0.01
+    sc = scenario([f], [(0, 0, 0), start], 0.1, dt=dt)
+    v0 = law_row(sc.table, 1, *(-np.array(start)), 0.0)
+    moved = np.array(start) + dt * np.array(v0[:3])
+    v1 = law_row(sc.table, 1, *(-moved), v0[3])
+    du = [v1[c] - v0[c] for c in range(3)]
+    change2 = du[0] * du[0] + du[1] * du[1] + du[2] * du[2]
+    assert change2 * (1.0 / (dt * dt)) / (f.max_accel * f.max_accel) == LIMIT * LIMIT
+    compiled, _ = both(sc, [-1, 0])
+    assert compiled.max_accel_ratio[1] == pytest.approx(1.0, rel=2e-9)
+    only(compiled, "distance", "speed", "connectivity")
 
 
 def test_distance_exactly_at_the_tolerated_min_radius_is_kept():
