@@ -255,7 +255,8 @@ def test_the_moving_certificate_holds_when_the_last_agent_has_children():
     np.testing.assert_array_equal(parent, [-1, 0, 3, 1])
 
 
-def test_the_moving_certificate_checks_follower_1_against_a_parent_that_rested():
+@pytest.mark.parametrize("movers", [[0, 1], [1]], ids=["with the leader", "leader at rest"])
+def test_the_moving_certificate_checks_follower_1_against_a_parent_that_rested(movers):
     # 0 -> 2 -> 1: follower 1 (a mover) leaves follower 2 (at rest), 6.5 m away, and senses
     # nobody else
     pos = np.array([[0.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 5.0, 0.0]])
@@ -263,7 +264,7 @@ def test_the_moving_certificate_checks_follower_1_against_a_parent_that_rested()
     np.testing.assert_array_equal(parent, [-1, 2, 0])
     moved = pos.copy()
     moved[1, 1] = 11.5
-    assert not _repaired(table, moved, parent, links, np.array([0, 1]))
+    assert not _repaired(table, moved, parent, links, np.array(movers))
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2], ids=["x", "y", "z"])
