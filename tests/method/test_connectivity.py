@@ -19,6 +19,7 @@ from swarmnav.method.connectivity import (
     leader_semi_connected_tree,
     link_tree,
 )
+from swarmnav.method.guarantees import LIMIT
 from swarmnav.method.parameters import Follower, parameter_table
 
 FOLLOWER = Follower(6.0, 5.0, 4.0, 2.0, 0.6, 2.0, 0.5, 1.0)
@@ -67,13 +68,14 @@ def test_a_chain_with_one_long_link_is_cut_there(direction):
     assert not leader_semi_connected_grid(table, pos, visited, np.zeros(301, dtype=np.int64))
 
 
-def test_a_follower_that_does_not_exist_cuts_the_chain_through_it():
+@pytest.mark.parametrize("gone", [1, 4, 10])
+def test_a_follower_that_does_not_exist_cuts_the_chain_through_it(gone):
     exists = np.ones(11, dtype=np.bool_)
-    exists[4] = False
+    exists[gone] = False
     _, whole, visited, parent = _search(_chain(10, DIRECTIONS["y"]), exists)
-    assert not whole
-    np.testing.assert_array_equal(visited, [True] * 4 + [False] * 7)
-    assert parent[4] == -1
+    assert whole == (gone == 10)
+    np.testing.assert_array_equal(visited, [True] * gone + [False] * (11 - gone))
+    assert parent[gone] == -1
 
 
 def _children(links, j):
@@ -251,3 +253,49 @@ def test_the_certificate_of_a_flight_checks_every_existing_follower():
     far = pos.copy()
     far[3] = [0.0, 5.0, 6.5]  # 6.5 m from its parent
     assert not certificate_holds(table, far, parent, exists)
+
+
+# 0 -> 1 -> 3 -> 2 along y, 5 m apart: the last agent (3) has a child, and 2 reaches the
+# leader only through it
+BRANCH = np.array([[0.0, 0.0, 0.0], [0.0, 5.0, 0.0], [0.0, 15.0, 0.0], [0.0, 10.0, 0.0]])
+
+
+def test_the_search_tree_names_the_last_agent_as_a_parent():
+    _, whole, visited, parent = _search(BRANCH)
+    assert whole and visited.all()
+    np.testing.assert_array_equal(parent, [-1, 0, 3, 1])
+
+
+def test_the_moving_certificate_holds_when_the_last_agent_has_children():
+    table, parent, links = _certificate(BRANCH)
+    assert [_children(links, j) for j in range(4)] == [[1], [3], [], [2]]
+    for movers in (np.array([0]), np.array([0, 3]), np.arange(4)):
+        assert _repaired(table, BRANCH, parent, links, movers)
+    np.testing.assert_array_equal(parent, [-1, 0, 3, 1])
+
+
+@pytest.mark.parametrize("movers", [[0, 1], [1]], ids=["with the leader", "leader at rest"])
+def test_the_moving_certificate_checks_follower_1_against_a_parent_that_rested(movers):
+    # 0 -> 2 -> 1: follower 1 (a mover) leaves follower 2 (at rest), 6.5 m away, and senses
+    # nobody else
+    pos = np.array([[0.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 5.0, 0.0]])
+    table, parent, links = _certificate(pos)
+    np.testing.assert_array_equal(parent, [-1, 2, 0])
+    moved = pos.copy()
+    moved[1, 1] = 11.5
+    assert not _repaired(table, moved, parent, links, np.array(movers))
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2], ids=["x", "y", "z"])
+def test_a_link_at_exactly_the_tolerated_reach_is_found_in_a_large_grid(axis):
+    # Follower 1 at exactly rho (1 + 1e-9) = the cell size from the leader, on the negative
+    # side: in the next cell (-1), which the search visits. 300 followers far away make a hash
+    # table of 1024 buckets, where a cell two over, (-2, 0, 0) and the like, shares no bucket
+    # with the leader's 27 (a smaller cell would put follower 1 there and miss it)
+    far = [(1000.0 + 20.0 * i, 20.0 * j, 1000.0) for i in range(15) for j in range(20)]
+    pos = np.vstack([np.zeros((2, 3)), far])
+    pos[1, axis] = -FOLLOWER.sensing_radius * LIMIT
+    _, whole, visited, parent = _search(pos)
+    assert not whole
+    np.testing.assert_array_equal(np.flatnonzero(visited), [0, 1])
+    assert parent[1] == 0
