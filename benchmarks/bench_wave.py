@@ -1,16 +1,18 @@
 """Runs from rest, the selection wave spreading: a swarm table through the API, default settings.
 
     python benchmarks/bench_wave.py [--followers 10000] [--duration 120] [--repeat 3]
-                                    [--reference-steps 200]
+                                    [--reference-steps N]
 
 A random swarm (``swarmnav generate``'s ``random_swarm``, seed 5) is written as a CSV swarm
 table beside a scenario file whose leader turns three times (``dt = 0.01 s``, every other
 setting at its default), then loaded with ``swarmnav.load_scenario`` and run with
 ``swarmnav.simulate``: every follower starts at rest and selects a target as the wave of
 crossings reaches it. Runs with the default swarm metrics and with ``metrics_every = 0``
-alternate; the best wall time of each is printed, with the metrics' share. The NumPy
-reference runs the first ``--reference-steps`` steps in the same process, and the ratio
-compares time per step over those steps. Writes benchmarks/results/wave_N.json.
+alternate; the best wall time of each is printed, with the metrics' share. With
+``--reference-steps N`` the NumPy reference runs the first N steps in the same process, and
+the ratio compares time per step over those steps (the reference judges connectivity on the
+all-pairs distance matrix at every step of a wave, O(n^2) memory: keep n to a few thousand).
+Writes benchmarks/results/wave_N.json.
 """
 
 from __future__ import annotations
@@ -65,7 +67,7 @@ def main() -> None:
     parser.add_argument("--followers", type=int, default=10_000)
     parser.add_argument("--duration", type=float, default=120.0)
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--reference-steps", type=int, default=200)
+    parser.add_argument("--reference-steps", type=int, default=0)
     parser.add_argument("--out", default=None, help="default: results/wave_N.json")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
@@ -79,9 +81,11 @@ def main() -> None:
         walls["default"].append(timed(lambda: sn.simulate(scenario)))
         walls["metrics_off"].append(timed(lambda: sn.simulate(off)))
     result = sn.simulate(scenario)
-    prefix = scenario.with_changes(duration=args.reference_steps * scenario.dt)
-    compiled_prefix = min(timed(lambda: sn.simulate(prefix)) for _ in range(args.repeat))
-    reference_prefix = timed(lambda: simulate_reference(prefix))
+    ratio = None
+    if args.reference_steps > 0:
+        prefix = scenario.with_changes(duration=args.reference_steps * scenario.dt)
+        compiled_prefix = min(timed(lambda: sn.simulate(prefix)) for _ in range(args.repeat))
+        ratio = timed(lambda: simulate_reference(prefix)) / compiled_prefix
     best = {name: min(times) for name, times in walls.items()}
     numbers = {
         "followers": args.followers,
@@ -92,17 +96,18 @@ def main() -> None:
         "best_seconds": best,
         "metrics_share": best["default"] / best["metrics_off"] - 1.0,
         "reference_steps": args.reference_steps,
-        "reference_ratio_per_step": reference_prefix / compiled_prefix,
+        "reference_ratio_per_step": ratio,
         **describe(repeat=args.repeat, statistic="best of repeat"),
     }
     print(
         f"{args.followers} followers, {scenario.steps} steps from rest "
         f"({numbers['selected']} selected a target): load {load:.2f} s, run "
         f"{best['default']:.2f} s with metrics, {best['metrics_off']:.2f} s without "
-        f"(metrics +{100 * numbers['metrics_share']:.0f} %); the NumPy reference is "
-        f"{numbers['reference_ratio_per_step']:.0f}x slower per step over the first "
-        f"{args.reference_steps} steps"
+        f"(metrics +{100 * numbers['metrics_share']:.0f} %)"
     )
+    if ratio is not None:
+        print(f"the NumPy reference: {ratio:.0f}x slower per step over the first "
+              f"{args.reference_steps} steps")  # fmt: skip
     out = Path(args.out or Path(__file__).parent / "results" / f"wave_{args.followers}.json")
     out.write_text(json.dumps(numbers, indent=2) + "\n", encoding="utf-8")
 
