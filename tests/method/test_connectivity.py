@@ -299,3 +299,60 @@ def test_a_link_at_exactly_the_tolerated_reach_is_found_in_a_large_grid(axis):
     assert not whole
     np.testing.assert_array_equal(np.flatnonzero(visited), [0, 1])
     assert parent[1] == 0
+
+
+def _oracle_parent(table, pos, parent, x, target):
+    """The documented choice, by brute force: of the agents ``x`` senses whose path up the
+    tree reaches the leader without meeting ``x``, the one with the most room
+    ``(rho_x LIMIT)^2 - r^2`` (infinite for two followers at rest), the lowest number on a
+    tie; -1 when there is none."""
+    reach = table[x, 0] * LIMIT
+    best, best_room = -1, -math.inf
+    for k in range(len(pos)):
+        d = pos[k] - pos[x]
+        if k == x or math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) > reach:
+            continue
+        up = k
+        while up > 0 and up != x:
+            up = parent[up]
+        if up != 0:
+            continue
+        room = reach * reach - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        if target[x] == -1 and k > 0 and target[k] == -1:
+            room = math.inf
+        if room > best_room:
+            best, best_room = k, room
+    return best
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_a_broken_link_is_given_the_documented_parent(seed):
+    rng = np.random.default_rng(seed)
+    n = 40
+    pos = np.vstack([[0.0, 0.0, 0.0], rng.uniform(-8.0, 8.0, size=(n, 3))])
+    table = parameter_table([FOLLOWER] * n)
+    exists = np.ones(n + 1, dtype=np.bool_)
+    visited, queue, parent = (
+        np.zeros(n + 1, np.bool_),
+        np.zeros(n + 1, np.int64),
+        np.zeros(n + 1, np.int64),
+    )
+    leader_semi_connected_tree(table, pos, visited, queue, parent, exists)
+    reached = np.flatnonzero(parent[1:] >= 0) + 1
+    assume(len(reached) > 0)
+    links = np.zeros((3, n + 1), dtype=np.int64)
+    link_tree(parent, links)
+    x = int(rng.choice(reached))
+    away = rng.normal(size=3)
+    moved = pos.copy()  # x leaves its parent: 1.01 to 1.6 sensing radii from it
+    moved[x] = pos[parent[x]] + away / np.linalg.norm(away) * 6.0 * rng.uniform(1.01, 1.6)
+    target = np.where(rng.random(n + 1) < 0.5, -1, 0)
+    target[0] = -1
+    expected = _oracle_parent(table, moved, parent.copy(), x, target)
+    movers = np.array([0, x])
+    held = certificate_repaired(table, moved, parent, links, movers, 2, target, exists)
+    if expected < 0:
+        assert not held
+    else:
+        assert parent[x] == expected
