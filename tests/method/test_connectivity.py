@@ -193,6 +193,24 @@ def test_room_is_judged_in_three_dimensions_and_a_first_follower_is_repaired_too
     _assert_linked(parent, links)
 
 
+def test_a_follower_that_is_gone_is_no_ones_new_parent():
+    # As above, with follower 4 (the most room) gone: 3 and 2 are left, 20 m^2 of room
+    # each, and the lower number wins.
+    pos = np.array(
+        [[0, 0, 0], [0, -1, 0], [0, 5, 0], [0, 9, 4], [3, 9, 0], [0, -2, 0]], dtype=float
+    )
+    parent = np.array([-1, 5, 0, 2, 2, 0])
+    links = np.zeros((3, 6), dtype=np.int64)
+    link_tree(parent, links)
+    moved = pos.copy()
+    moved[1] = [0.0, 9.0, 0.0]
+    exists = np.array([True, True, True, True, False, True])
+    target = np.zeros(6, dtype=np.int64)
+    table = parameter_table([FOLLOWER] * 5)
+    assert certificate_repaired(table, moved, parent, links, np.array([0, 1]), 2, target, exists)
+    assert parent[1] == 2
+
+
 def test_a_follower_at_rest_is_given_a_parent_at_rest_first():
     table, moved, parent, links = _fan()
     target = np.array([-1, 0, -1, -1, 2])  # 2 and 3 at rest; 4 follows 2
