@@ -20,5 +20,5 @@ def test_the_wave_benchmark_runs_a_tiny_swarm(tmp_path):
     assert run.returncode == 0, run.stderr
     numbers = json.loads(out.read_text())
     assert numbers["followers"] == 30 and numbers["steps"] == 300
-    assert 0 < numbers["best_seconds"]["metrics_off"] and numbers["reference_ratio_per_step"] > 0
+    assert numbers["best_seconds"]["metrics_off"] > 0 and numbers["reference_ratio_per_step"] > 0
     assert "30 followers, 300 steps from rest" in run.stdout
