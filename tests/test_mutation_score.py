@@ -40,7 +40,8 @@ why = "f(0) is 1 either way... in this made-up module, the two branches meet at 
 """
 
 
-def _session(path: Path) -> None:
+def _tables(path: Path) -> sqlite3.Connection:
+    """An empty session with the two tables score.py reads."""
     db = sqlite3.connect(path)
     db.execute(
         "CREATE TABLE mutation_specs (module_path VARCHAR, operator_name VARCHAR, "
@@ -50,6 +51,11 @@ def _session(path: Path) -> None:
         "CREATE TABLE work_results (worker_outcome VARCHAR, output TEXT, test_outcome VARCHAR, "
         "diff TEXT, job_id VARCHAR)"
     )
+    return db
+
+
+def _session(path: Path) -> None:
+    db = _tables(path)
     for job, (row, worker, test, diff) in enumerate(ROWS):
         db.execute("INSERT INTO mutation_specs VALUES (?, 'op', ?, ?)", (MODULE, row, str(job)))
         if worker is not None:
@@ -105,15 +111,7 @@ def test_a_later_session_replaces_the_modules_it_mutated(tmp_path):
     (tmp_path / MODULE).write_text(SOURCE)
     (tmp_path / "equivalent.toml").write_text(EQUIVALENT)
     _session(tmp_path / "old.sqlite")
-    db = sqlite3.connect(tmp_path / "new.sqlite")  # the module mutated again: 1 of 1 killed
-    db.execute(
-        "CREATE TABLE mutation_specs (module_path VARCHAR, operator_name VARCHAR, "
-        "start_pos_row INTEGER, job_id VARCHAR)"
-    )
-    db.execute(
-        "CREATE TABLE work_results (worker_outcome VARCHAR, output TEXT, test_outcome VARCHAR, "
-        "diff TEXT, job_id VARCHAR)"
-    )
+    db = _tables(tmp_path / "new.sqlite")  # the module mutated again: 1 of 1 killed
     db.execute("INSERT INTO mutation_specs VALUES (?, 'op', 5, 'new')", (MODULE,))
     db.execute("INSERT INTO work_results VALUES ('NORMAL', '', 'KILLED', ?, 'new')", (ROWS[0][3],))
     db.commit()

@@ -174,19 +174,22 @@ def test_a_broken_link_is_repaired_to_the_agent_with_the_most_room():
     _assert_linked(parent, links)
 
 
-def test_room_is_judged_in_three_dimensions_and_a_first_follower_is_repaired_too():
-    # Follower 1 (a mover) leaves its parent 5 (at rest, 2 m behind the leader) for
-    # (0, 9, 0), 11 m from 5, where it senses 2 (4 m along y), 3 (4 m along z) and 4 (3 m
-    # along x): 4 has the most room, 36 - 9 m^2. Only 1's own link shows the break.
+def _leaving():
+    """Follower 1 (a mover) leaves its parent 5 (at rest, 2 m behind the leader) for
+    (0, 9, 0), 11 m from 5, where it senses 2 (4 m along y), 3 (4 m along z) and 4 (3 m
+    along x). Only 1's own link shows the break."""
     pos = np.array(
         [[0, 0, 0], [0, -1, 0], [0, 5, 0], [0, 9, 4], [3, 9, 0], [0, -2, 0]], dtype=float
     )
     parent = np.array([-1, 5, 0, 2, 2, 0])
     links = np.zeros((3, 6), dtype=np.int64)
     link_tree(parent, links)
-    table = parameter_table([FOLLOWER] * 5)
-    moved = pos.copy()
-    moved[1] = [0.0, 9.0, 0.0]
+    pos[1] = [0.0, 9.0, 0.0]
+    return parameter_table([FOLLOWER] * 5), pos, parent, links
+
+
+def test_room_is_judged_in_three_dimensions_and_a_first_follower_is_repaired_too():
+    table, moved, parent, links = _leaving()  # 4 has the most room, 36 - 9 m^2
     assert _repaired(table, moved, parent, links, np.array([0, 1]))
     np.testing.assert_array_equal(parent, [-1, 4, 0, 2, 2, 0])
     assert certificate_holds(table, moved, parent, np.ones(6, dtype=np.bool_))
@@ -194,19 +197,11 @@ def test_room_is_judged_in_three_dimensions_and_a_first_follower_is_repaired_too
 
 
 def test_a_follower_that_is_gone_is_no_ones_new_parent():
-    # As above, with follower 4 (the most room) gone: 3 and 2 are left, 20 m^2 of room
-    # each, and the lower number wins.
-    pos = np.array(
-        [[0, 0, 0], [0, -1, 0], [0, 5, 0], [0, 9, 4], [3, 9, 0], [0, -2, 0]], dtype=float
-    )
-    parent = np.array([-1, 5, 0, 2, 2, 0])
-    links = np.zeros((3, 6), dtype=np.int64)
-    link_tree(parent, links)
-    moved = pos.copy()
-    moved[1] = [0.0, 9.0, 0.0]
+    # With follower 4 (the most room) gone, 3 and 2 are left, 20 m^2 of room each, and the
+    # lower number wins.
+    table, moved, parent, links = _leaving()
     exists = np.array([True, True, True, True, False, True])
     target = np.zeros(6, dtype=np.int64)
-    table = parameter_table([FOLLOWER] * 5)
     assert certificate_repaired(table, moved, parent, links, np.array([0, 1]), 2, target, exists)
     assert parent[1] == 2
 
