@@ -4,6 +4,8 @@ what the frames show."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from helpers import changed, small_scenario
@@ -16,9 +18,11 @@ pytestmark = pytest.mark.filterwarnings("error")
 
 def _min_pair(positions: np.ndarray) -> float:
     """The least distance between two agents over the frames (m), by brute force."""
-    gaps = np.linalg.norm(positions[:, :, None] - positions[:, None], axis=3)
-    gaps[:, np.arange(positions.shape[1]), np.arange(positions.shape[1])] = np.inf
-    return float(gaps.min())
+    least, mine = math.inf, np.eye(positions.shape[1], dtype=bool)
+    for frame in positions:  # one frame's pairs at a time: a few MB, not GB, of distances
+        gaps = np.linalg.norm(frame[:, None] - frame[None], axis=2)
+        least = min(least, float(gaps[~mine].min()))
+    return least
 
 
 def test_the_paper_run_with_avoidance_keeps_every_pair_apart_and_connected():
